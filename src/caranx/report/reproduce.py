@@ -1,0 +1,254 @@
+"""``caranx reproduce``: the paper reproduced on a design, step by step, into one folder.
+
+The pipeline is a list of :class:`Step` objects gathered from the step modules named in
+:data:`STEP_MODULES` (each module exposes ``STEPS``), in the paper's order. Each step writes
+its files through the :class:`ReproduceContext` (atomically) and adds a section to the
+summary. A failed step is recorded with its error and the pipeline goes on; the result says
+which steps failed, and the CLI exits non-zero naming them. The files of the steps that
+succeeded stay.
+
+Writing a new step: add a function ``step(ctx: ReproduceContext) -> None`` to a module
+``caranx.report.steps_<topic>``, list it in that module's ``STEPS``, and add the module to
+:data:`STEP_MODULES`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from caranx._io import atomic_open, atomic_write_bytes, atomic_write_text
+from caranx.design import Design
+
+__all__ = [
+    "STEP_MODULES",
+    "Step",
+    "Section",
+    "StepOutcome",
+    "ReproduceContext",
+    "ReproduceResult",
+    "all_steps",
+    "reproduce",
+]
+
+#: Step modules, in the order of the paper.
+STEP_MODULES = ("caranx.report.steps_gait",)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One stage of the reproduction."""
+
+    name: str
+    title: str
+    run: Callable[[ReproduceContext], None]
+
+
+@dataclass
+class Section:
+    """A part of the summary: a title, Markdown text, and the files it refers to."""
+
+    step: str
+    title: str
+    markdown: str
+    files: list[str] = field(default_factory=list)
+
+
+@dataclass
+class ReproduceContext:
+    """What a step gets: the design, the output folder, and ways to write into it."""
+
+    out: Path
+    design: Design
+    design_label: str
+    quick: bool = False
+    sections: list[Section] = field(default_factory=list)
+    data: dict[str, Any] = field(default_factory=dict)
+    files: list[str] = field(default_factory=list)
+    _step: str = ""
+
+    def path(self, rel: str) -> Path:
+        """Absolute path of ``rel`` inside the output folder (parents created)."""
+        p = self.out / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        return p
+
+    def _record(self, rel: str) -> str:
+        if rel not in self.files:
+            self.files.append(rel)
+        return rel
+
+    def write_text(self, rel: str, text: str) -> str:
+        """Write a text file atomically; returns ``rel``."""
+        atomic_write_text(self.path(rel), text)
+        return self._record(rel)
+
+    def write_bytes(self, rel: str, data: bytes) -> str:
+        """Write a binary file atomically; returns ``rel``."""
+        atomic_write_bytes(self.path(rel), data)
+        return self._record(rel)
+
+    def save_figure(self, rel: str, fig: Any, *, dpi: int = 120) -> str:
+        """Save a Matplotlib figure as PNG atomically and close it; returns ``rel``."""
+        import matplotlib.pyplot as plt
+
+        try:
+            with atomic_open(self.path(rel), "wb") as fh:
+                fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight")
+        finally:
+            plt.close(fig)
+        return self._record(rel)
+
+    def add_section(self, title: str, markdown: str, files: list[str] | None = None) -> None:
+        """Add a section of the summary (and of the report)."""
+        self.sections.append(Section(self._step, title, markdown.strip(), list(files or [])))
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """How one step went."""
+
+    name: str
+    title: str
+    ok: bool
+    seconds: float
+    error: str = ""
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class ReproduceResult:
+    """What :func:`reproduce` did."""
+
+    out: Path
+    outcomes: tuple[StepOutcome, ...]
+    summary_path: Path
+    files: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        """True when every step succeeded."""
+        return all(o.ok for o in self.outcomes)
+
+    @property
+    def failed(self) -> list[StepOutcome]:
+        """The steps that failed."""
+        return [o for o in self.outcomes if not o.ok]
+
+
+def all_steps() -> list[Step]:
+    """Every registered step, in order."""
+    steps: list[Step] = []
+    for name in STEP_MODULES:
+        steps.extend(importlib.import_module(name).STEPS)
+    return steps
+
+
+def _assumptions_markdown(design_label: str) -> str:
+    from caranx.presets import PRESETS
+
+    if design_label not in PRESETS:
+        return (
+            "The design was read from a file; its values are the user's. The assumptions of "
+            "MODEL.md still apply to the models (see the sections above)."
+        )
+    rows = ["| parameter | source | note |", "|---|---|---|"]
+    for key, (src, note) in PRESETS[design_label].sources.items():
+        rows.append(f"| `{key}` | {src} | {note} |")
+    return "\n".join(rows)
+
+
+def reproduce(
+    design: Design,
+    out: str | Path,
+    *,
+    design_label: str = "paper",
+    quick: bool = False,
+    only: list[str] | None = None,
+    on_step: Callable[[Step, StepOutcome | None], None] | None = None,
+) -> ReproduceResult:
+    """Run every step on ``design`` and write the results under ``out``.
+
+    Parameters
+    ----------
+    design : Design
+    out : path
+        Output folder; created if missing. Files already there are replaced one by one.
+    design_label : str
+        The preset name (its sources are listed as assumptions) or a file name.
+    quick : bool
+        Smaller, faster runs (for tests).
+    only : list of str, optional
+        Run only the steps with these names.
+    on_step : callable, optional
+        Called as ``on_step(step, None)`` before a step and ``on_step(step, outcome)`` after.
+    """
+    out_path = Path(out)
+    out_path.mkdir(parents=True, exist_ok=True)
+    ctx = ReproduceContext(out=out_path, design=design, design_label=design_label, quick=quick)
+    outcomes: list[StepOutcome] = []
+    steps = all_steps()
+    if only is not None:
+        from caranx.errors import ParameterError
+
+        names = {s.name for s in steps}
+        unknown = [n for n in only if n not in names]
+        if unknown:
+            raise ParameterError(
+                f"unknown step(s) {', '.join(unknown)}; steps are {', '.join(sorted(names))}"
+            )
+        steps = [s for s in steps if s.name in only]
+    for step in steps:
+        if on_step:
+            on_step(step, None)
+        ctx._step = step.name
+        t0 = time.perf_counter()
+        try:
+            step.run(ctx)
+        except Exception as exc:  # a failed step is reported, and the others still run
+            outcome = StepOutcome(
+                step.name,
+                step.title,
+                False,
+                time.perf_counter() - t0,
+                f"{type(exc).__name__}: {exc}",
+                traceback.format_exc(),
+            )
+        else:
+            outcome = StepOutcome(step.name, step.title, True, time.perf_counter() - t0)
+        outcomes.append(outcome)
+        if on_step:
+            on_step(step, outcome)
+    ctx.data["outcomes"] = outcomes
+    summary = _summary(ctx, outcomes)
+    ctx.write_text("summary.md", summary)
+    if not all(o.ok for o in outcomes):
+        log = "\n\n".join(f"## {o.name}\n\n{o.detail}" for o in outcomes if not o.ok)
+        ctx.write_text("errors.log", log)
+    return ReproduceResult(out_path, tuple(outcomes), out_path / "summary.md", tuple(ctx.files))
+
+
+def _summary(ctx: ReproduceContext, outcomes: list[StepOutcome]) -> str:
+    lines = [
+        f"# caranx reproduction: design `{ctx.design_label}`",
+        "",
+        ctx.design.description or "",
+        "",
+        "| step | status | seconds |",
+        "|---|---|---|",
+    ]
+    for o in outcomes:
+        status = "ok" if o.ok else f"FAILED: {o.error}"
+        lines.append(f"| {o.name} | {status} | {o.seconds:.2f} |")
+    lines.append("")
+    for sec in ctx.sections:
+        lines += [f"## {sec.title}", "", sec.markdown, ""]
+        if sec.files:
+            lines += ["Files: " + ", ".join(f"[{f}]({f})" for f in sec.files), ""]
+    lines += ["## Assumptions and their sources", "", _assumptions_markdown(ctx.design_label), ""]
+    return "\n".join(lines)
