@@ -15,7 +15,7 @@ __all__ = ["main"]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
-    import click
+    import typer
 
     from caranx.cli._app import build_command
     from caranx.errors import ParameterError, SimulationError
@@ -24,20 +24,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = build_command()
     try:
         rv = command.main(args=args, prog_name="caranx", standalone_mode=False)
-    except click.exceptions.Exit as exc:
+    except typer.Exit as exc:
         return int(exc.exit_code)
-    except click.exceptions.Abort:
+    except typer.Abort:
         _err("aborted")
         return 130
-    except click.UsageError as exc:
-        hint = f" (see 'caranx {exc.ctx.command_path.split(' ', 1)[1]} --help')" if (
-            exc.ctx is not None and " " in exc.ctx.command_path
-        ) else " (see 'caranx --help')"
-        _err(f"{exc.format_message().splitlines()[0]}{hint}")
-        return 2
-    except click.ClickException as exc:
-        _err(exc.format_message().splitlines()[0])
-        return exc.exit_code
+    except typer.TyperException as exc:  # click-style usage errors (bad flag, bad value)
+        ctx = getattr(exc, "ctx", None)
+        if type(exc).__name__ == "NoArgsIsHelpError" and ctx is not None:
+            print(ctx.get_help())
+            return 0
+        message = exc.format_message().strip().splitlines()  # type: ignore[attr-defined]
+        path = ctx.command_path if ctx is not None else "caranx"
+        _err(f"{message[0] if message else type(exc).__name__} (see '{path} --help')")
+        return int(getattr(exc, "exit_code", 2))
     except ParameterError as exc:
         _err(str(exc))
         return 2

@@ -117,3 +117,48 @@ def check_format(fmt: str, allowed: tuple[str, ...] = FORMATS) -> str:
 def print_json(data: Any) -> None:
     """Print JSON to stdout."""
     sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+_DESIGN_PARAMS: dict[str, tuple[Any, Any]] = {
+    "design": (DesignOpt, "paper"),
+    "c1": (C1Opt, None),
+    "c2": (C2Opt, None),
+    "k": (KOpt, None),
+    "wavelength": (WavelengthOpt, None),
+    "f": (FOpt, None),
+    "M": (MOpt, None),
+    "links": (LinksOpt, None),
+    "method": (MethodOpt, None),
+    "bias_deg": (BiasOpt, None),
+    "phase_sign": (PhaseOpt, None),
+}
+
+
+def with_design(func: Any) -> Any:
+    """Give a command the ``--design`` option and every override flag.
+
+    The wrapped function receives ``design`` (a resolved :class:`~caranx.design.Design`) and
+    ``design_label`` (the preset name or file given) instead of the raw flags.
+    """
+    import functools
+    import inspect
+
+    sig = inspect.signature(func)
+    own = [p for p in sig.parameters.values() if p.name not in ("design", "design_label")]
+    extra = [
+        inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, annotation=ann, default=default)
+        for name, (ann, default) in _DESIGN_PARAMS.items()
+    ]
+
+    @functools.wraps(func)
+    def wrapper(**kwargs: Any) -> Any:
+        flags = {name: kwargs.pop(name) for name in _DESIGN_PARAMS}
+        label = flags.pop("design")
+        kwargs["design"] = resolve_design(label, **flags)
+        kwargs["design_label"] = label
+        return func(**kwargs)
+
+    wrapper.__signature__ = sig.replace(  # type: ignore[attr-defined]
+        parameters=[p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own] + extra
+    )
+    return wrapper
