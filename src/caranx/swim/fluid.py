@@ -1,0 +1,92 @@
+"""Fluid models of the free swimmer, pluggable by name (:data:`FLUID_MODELS`).
+
+A fluid model is a frozen switchboard of force families (MODEL.md §5 and §7):
+
+``reactive``
+    Lighthill's large-amplitude elongated-body forces per rigid body: the added mass
+    ``-m a_n n`` (folded into the mass matrix and the bias forces), the velocity terms
+    ``2 m omega u n + m omega w t + u m'(xi) w n``, the joint jump forces and the
+    trailing-edge force ``1/2 m w^2`` along the tail-to-head tangent.
+``resistive``
+    ``-1/2 rho C_d h |w| w n - 1/2 rho C_f P |u| u t`` per unit length on every body
+    (``fish.hydro.cd_normal``, ``fish.hydro.cf_tangential``; P the wetted perimeter).
+``paper_links``
+    The paper's drag (MODEL.md §5, decided form): ``-1/2 C_d rho S_j |v_n| v_n n_j`` on each
+    tail link's centre of mass, S_j its side area.
+``head_lumped``
+    The paper's lumped ``-1/2 C_D rho S_a |V| V`` on the head (``fish.hydro.cd_lumped``,
+    ``fish.hydro.lumped_area_m2``), V the head's velocity through the water.
+
+Registered models: ``none``, ``paper`` (paper_links + head_lumped), ``resistive``,
+``reactive`` (reactive only: the validation against Lighthill 1960 uses it) and
+``lighthill`` (reactive + resistive, the default). Any model can add the lumped head drag
+with ``head_drag=True`` in the simulation options.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from caranx import _validate as v
+
+__all__ = ["DEFAULT_FLUID", "FLUID_MODELS", "FluidModel", "get_fluid", "register_fluid"]
+
+
+@dataclass(frozen=True)
+class FluidModel:
+    """Which force families a fluid model applies (see the module docstring)."""
+
+    name: str
+    reactive: bool = False
+    resistive: bool = False
+    paper_links: bool = False
+    head_lumped: bool = False
+    description: str = ""
+
+    def with_head_drag(self, on: bool) -> FluidModel:
+        """A copy with the lumped head drag switched on (or left as it is when ``on`` is False)."""
+        if not on or self.head_lumped:
+            return self
+        return FluidModel(self.name + "+head_drag", self.reactive, self.resistive,
+                          self.paper_links, True, self.description + " + lumped head drag")
+
+
+DEFAULT_FLUID = "lighthill"
+
+FLUID_MODELS: dict[str, FluidModel] = {}
+
+
+def register_fluid(model: FluidModel) -> FluidModel:
+    """Add a fluid model to the registry (its name must be new)."""
+    if model.name in FLUID_MODELS:
+        raise v.ParameterError(f"fluid model {model.name!r} is already registered")
+    FLUID_MODELS[model.name] = model
+    return model
+
+
+register_fluid(FluidModel("none", description="no water: the chain in a vacuum"))
+register_fluid(
+    FluidModel(
+        "paper",
+        paper_links=True,
+        head_lumped=True,
+        description="the paper's drag: normal drag on each link's CoM and lumped drag on the head",
+    )
+)
+register_fluid(FluidModel("resistive", resistive=True, description="resistive drag only"))
+register_fluid(FluidModel("reactive", reactive=True, description="Lighthill reactive forces only"))
+register_fluid(
+    FluidModel(
+        "lighthill",
+        reactive=True,
+        resistive=True,
+        description="Lighthill large-amplitude reactive forces plus resistive drag (default)",
+    )
+)
+
+
+def get_fluid(name: str | FluidModel) -> FluidModel:
+    """A registered fluid model by name (a :class:`FluidModel` is returned as it is)."""
+    if isinstance(name, FluidModel):
+        return name
+    return FLUID_MODELS[v.choice("fluid", name, FLUID_MODELS)]

@@ -1,0 +1,159 @@
+"""The result of a swimming run: time-first arrays, names, and the inputs that produced it.
+
+Examples
+--------
+>>> from caranx.presets import get_preset
+>>> from caranx.swim import simulate_swim
+>>> res = simulate_swim(get_preset("paper"), 1.0)
+>>> res.q.shape[1], res.coordinate_names[:3]
+(7, ('x', 'y', 'psi'))
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from caranx.design import Design
+
+if TYPE_CHECKING:  # pragma: no cover
+    from caranx.swim.metrics import SwimMetrics
+    from caranx.swim.simulate import SwimOptions
+
+__all__ = ["SwimResult"]
+
+
+@dataclass(frozen=True)
+class SwimResult:
+    """A recorded swimming run.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_t,), s
+    q, qd, qdd : ndarray, shape (n_t, 3 + N)
+        ``x, y`` (m), ``psi`` (rad) of the head's centre of mass, then the joint angles (rad);
+        their rates and accelerations.
+    joint_torque : ndarray, shape (n_t, N), N m
+        Torque each joint applies (prescribed: what the servos must deliver to follow the gait
+        exactly; actuated: the servo torque).
+    head_applied : ndarray, shape (n_t, 3)
+        Generalised force that held head coordinates needed (N, N, N m; zero when free).
+    design : Design
+    options : SwimOptions
+    fluid_name : str
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    joint_torque: np.ndarray
+    head_applied: np.ndarray
+    design: Design
+    options: SwimOptions
+    fluid_name: str
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def n_links(self) -> int:
+        """N."""
+        return int(self.q.shape[1] - 3)
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """``("x", "y", "psi", "q1", ..., "qN")``."""
+        return ("x", "y", "psi", *tuple(f"q{j}" for j in range(1, self.n_links + 1)))
+
+    @property
+    def points_world(self) -> np.ndarray:
+        """Nose, joints and tail tip over time, shape (n_t, N + 2, 2), m."""
+        if "points" not in self._cache:
+            from caranx.body import body_points_world
+
+            self._cache["points"] = body_points_world(self.design.fish, self.q[:, :3],
+                                                      self.q[:, 3:])
+        return self._cache["points"]
+
+    @property
+    def joint_power_w(self) -> np.ndarray:
+        """Mechanical power delivered by the joints, ``sum_j tau_j qd_j``, shape (n_t,), W."""
+        return np.sum(self.joint_torque * self.qd[:, 3:], axis=1)
+
+    def metrics(self, **kwargs: Any) -> SwimMetrics:
+        """Run metrics (see :func:`caranx.swim.metrics.swim_metrics`)."""
+        from caranx.swim.metrics import swim_metrics
+
+        key = "metrics" + json.dumps(kwargs, sort_keys=True)
+        if key not in self._cache:
+            self._cache[key] = swim_metrics(self, **kwargs)
+        return self._cache[key]
+
+    # -- tables and files ----------------------------------------------------------------
+    def columns(self) -> dict[str, np.ndarray]:
+        """Named time series: t, coordinates, rates, joint torques, joint power, tail tip."""
+        cols: dict[str, np.ndarray] = {"t_s": self.t}
+        units = ["m", "m", "rad"] + ["rad"] * self.n_links
+        for name, unit, i in zip(self.coordinate_names, units, range(self.q.shape[1]),
+                                 strict=True):
+            cols[f"{name}_{unit}"] = self.q[:, i]
+        for name, unit, i in zip(self.coordinate_names, units, range(self.q.shape[1]),
+                                 strict=True):
+            cols[f"{name}_dot_{unit}_s"] = self.qd[:, i]
+        for j in range(self.n_links):
+            cols[f"tau{j + 1}_nm"] = self.joint_torque[:, j]
+        cols["joint_power_w"] = self.joint_power_w
+        tip = self.points_world[:, -1]
+        cols["tip_x_m"], cols["tip_y_m"] = tip[:, 0], tip[:, 1]
+        return cols
+
+    def to_csv(self, path: str | Path | None = None) -> str:
+        """The :meth:`columns` as CSV text; written atomically when ``path`` is given."""
+        cols = self.columns()
+        buf = io.StringIO()
+        buf.write(",".join(cols) + "\n")
+        np.savetxt(buf, np.column_stack(list(cols.values())), delimiter=",", fmt="%.10g")
+        text = buf.getvalue()
+        if path is not None:
+            from caranx._io import atomic_write_text
+
+            atomic_write_text(path, text)
+        return text
+
+    def save(self, path: str | Path) -> Path:
+        """Save to a ``.npz`` file (arrays, the design as TOML-able dict, the options)."""
+        from caranx._io import atomic_open
+        from caranx.design import design_to_dict
+
+        opts = dataclasses.asdict(self.options)
+        if not isinstance(opts["fluid"], str):
+            opts["fluid"] = self.fluid_name
+        meta = json.dumps({"design": design_to_dict(self.design), "options": opts,
+                           "fluid_name": self.fluid_name})
+        with atomic_open(path, "wb") as fh:
+            np.savez(fh, t=self.t, q=self.q, qd=self.qd, qdd=self.qdd,
+                     joint_torque=self.joint_torque, head_applied=self.head_applied,
+                     meta=np.array(meta))
+        return Path(path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> SwimResult:
+        """Read a result written by :meth:`save`."""
+        from caranx.design import design_from_dict
+        from caranx.swim.simulate import SwimOptions
+
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            opts = meta["options"]
+            for k in ("current_mps", "hold"):
+                opts[k] = tuple(opts[k])
+            return cls(
+                t=z["t"], q=z["q"], qd=z["qd"], qdd=z["qdd"], joint_torque=z["joint_torque"],
+                head_applied=z["head_applied"], design=design_from_dict(meta["design"]),
+                options=SwimOptions(**opts), fluid_name=meta["fluid_name"],
+            )
