@@ -498,9 +498,26 @@ def _to_rad(name: str, value: Any) -> Any:
     return math.radians(v.finite(name, value))
 
 
+_PREFIX = {
+    "Head": "head.",
+    "Link": "link.",
+    "CaudalFin": "caudal_fin.",
+    "Hydro": "hydro.",
+    "Servo": "servo.",
+    "BodyWave": "wave.",
+    "Gait": "gait.",
+}
+
+
 def _build(cls: type, kwargs: dict[str, Any], where: str) -> Any:
     try:
         return cls(**kwargs)
+    except ParameterError as exc:  # name the value by its place in the file
+        msg = str(exc)
+        prefix = _PREFIX.get(cls.__name__, "")
+        if prefix and msg.startswith(prefix):
+            raise ParameterError(where + "." + msg[len(prefix):]) from None
+        raise
     except TypeError as exc:  # a missing required key
         missing = [
             f.name
@@ -565,7 +582,11 @@ def design_from_dict(data: Mapping[str, Any]) -> Design:
 
 def _plain(obj: Any) -> Any:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _plain(getattr(obj, f.name)) for f in fields(obj) if getattr(obj, f.name) is not None}
+        return {
+            f.name: _plain(getattr(obj, f.name))
+            for f in fields(obj)
+            if getattr(obj, f.name) is not None and getattr(obj, f.name) != ()
+        }
     if isinstance(obj, tuple):
         return [_plain(x) for x in obj]
     return obj

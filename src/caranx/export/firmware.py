@@ -92,7 +92,7 @@ def export_c(design: Design, table: JointTable, *, units: str = "centideg") -> s
 
 #define CARANX_M {table.M}
 #define CARANX_N {table.n_links}
-#define CARANX_FREQUENCY_MHZ {round(table.wave.f * 1000)} /* tail-beat frequency, millihertz */
+#define CARANX_FREQUENCY_MILLIHZ {round(table.wave.f * 1000)}
 #define CARANX_ROW_PERIOD_US {row_us}UL
 #define CARANX_UNITS_{units.upper()} 1
 
