@@ -6,9 +6,9 @@ import os
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-import pytest  # noqa: E402
+import pytest
 
-from caranx.presets import get_preset  # noqa: E402
+from caranx.presets import get_preset
 
 
 @pytest.fixture

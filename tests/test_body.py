@@ -30,7 +30,11 @@ def test_profile_follows_the_design(paper):
 @pytest.mark.parametrize("n", [1, 2, 4, 7])
 def test_points_move_rigidly_with_the_head(n):
     name = "paper-7" if n == 7 else "paper"
-    fish = get_preset(name).fish if n in (4, 7) else get_preset("paper").fish.with_links([0.25 / n] * n)
+    fish = (
+        get_preset(name).fish
+        if n in (4, 7)
+        else get_preset("paper").fish.with_links([0.25 / n] * n)
+    )
     rng = np.random.default_rng(n)
     q = rng.uniform(-0.5, 0.5, n)
     p0 = body_points_world(fish, np.zeros(3), q)

@@ -69,17 +69,29 @@ def test_degrees_are_accepted_in_toml_and_converted(paper):
     [
         (lambda d: d["fish"]["head"].update(colour=1), "unknown key fish.head.colour"),
         (lambda d: d.update(extra=1), "unknown key design.extra"),
-        (lambda d: d["fish"]["links"][2].update(length_m=-0.02), "links[2].length_m must be > 0 m, got -0.02"),
-        (lambda d: d["fish"]["links"][0].update(mass_kg=float("inf")), "links[0].mass_kg must be a finite number"),
+        (
+            lambda d: d["fish"]["links"][2].update(length_m=-0.02),
+            "links[2].length_m must be > 0 m, got -0.02",
+        ),
+        (
+            lambda d: d["fish"]["links"][0].update(mass_kg=float("inf")),
+            "links[0].mass_kg must be a finite number",
+        ),
         (lambda d: d["gait"].update(M=1), "gait.M must be >= 2, got 1"),
         (lambda d: d["gait"]["wave"].update(k=0.0), "wave.k must be > 0 rad/m, got 0"),
         (lambda d: d["gait"].update(method="spline"), "gait.method must be one of chord, area"),
         (lambda d: d["fish"].update(links=[]), "fish.links must be an array"),
-        (lambda d: d["gait"].update(bias_deg=[90.0, 0, 0, 0]), "gait.bias_rad[0] must lie in servo 1's range"),
+        (
+            lambda d: d["gait"].update(bias_deg=[90.0, 0, 0, 0]),
+            "gait.bias_rad[0] must lie in servo 1's range",
+        ),
         (lambda d: d["gait"].update(bias_rad=[0.0, 0.0]), "one bias per joint (4), got 2"),
         (lambda d: d["gait"]["wave"].update(wavelength_m=0.5), "give k or wavelength_m, not both"),
         (lambda d: d["fish"]["caudal_fin"].update(chord_m=1.0), "caudal_fin.chord_m must be <="),
-        (lambda d: d["fish"]["head"].pop("mass_kg"), "fish.head is missing required key(s): mass_kg"),
+        (
+            lambda d: d["fish"]["head"].pop("mass_kg"),
+            "fish.head is missing required key(s): mass_kg",
+        ),
     ],
 )
 def test_bad_design_values_name_the_parameter_rule_and_value(paper, mutate, message):
@@ -133,7 +145,9 @@ def test_wave_from_wavelength():
 
 def test_head_com_must_lie_in_head():
     with pytest.raises(ParameterError, match="com_to_joint_m must be <="):
-        Head(length_m=0.1, mass_kg=1, inertia_kgm2=0.01, com_to_joint_m=0.2, depth_m=0.1, width_m=0.1)
+        Head(
+            length_m=0.1, mass_kg=1, inertia_kgm2=0.01, com_to_joint_m=0.2, depth_m=0.1, width_m=0.1
+        )
 
 
 def test_design_needs_bias_within_servo_range(paper):

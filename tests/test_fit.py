@@ -28,7 +28,10 @@ def reference_chord_table(wave, lengths, M):
         t = i / (M * wave.f)
         x0 = y0 = phi_prev = 0.0
         for j, length in enumerate(lengths):
-            g = lambda x: (x - x0) ** 2 + (float(wave_y(wave, x, t)) - y0) ** 2 - length**2  # noqa: E731
+
+            def g(x, x0=x0, y0=y0, t=t, length=length):
+                return (x - x0) ** 2 + (float(wave_y(wave, x, t)) - y0) ** 2 - length**2
+
             grid = np.linspace(x0, x0 + length, 2001)[1:]
             k = next(i for i, xx in enumerate(grid) if g(xx) >= 0)
             lo = x0 if k == 0 else grid[k - 1]
@@ -153,7 +156,9 @@ def test_bias_is_added_to_every_row(paper):
 
 def test_fit_error_is_zero_at_the_joints_and_positive_between(paper):
     table = joint_table(paper)
-    assert np.all(table.fit_error_max_m > 0) and np.all(table.fit_error_rms_m < table.fit_error_max_m)
+    assert np.all(table.fit_error_max_m > 0) and np.all(
+        table.fit_error_rms_m < table.fit_error_max_m
+    )
     straight = compute_joint_table(BodyWave(c1=1e-9, c2=0.0, k=13.6, f=1.0), [0.1, 0.1], M=4)
     assert straight.fit_error_max_m.max() < 1e-9
 
@@ -176,7 +181,9 @@ def test_servo_check_names_joint_row_and_excess(paper):
 def test_joint_speed_is_the_row_to_row_rate(paper):
     table = joint_table(paper)
     assert np.allclose(table.joint_speed_rad_s[3], (table.angles_rad[4] - table.angles_rad[3]) * 18)
-    assert np.allclose(table.joint_speed_rad_s[-1], (table.angles_rad[0] - table.angles_rad[-1]) * 18)
+    assert np.allclose(
+        table.joint_speed_rad_s[-1], (table.angles_rad[0] - table.angles_rad[-1]) * 18
+    )
 
 
 @pytest.mark.parametrize("bad", [{"M": 1}, {"link_lengths": []}, {"link_lengths": [0.1, 0.0]}])

@@ -43,10 +43,24 @@ def test_general_dh_transform_against_composition():
     th, d, a, al = 0.3, 0.02, 0.05, 0.4
 
     def rz(t):
-        return np.array([[np.cos(t), -np.sin(t), 0, 0], [np.sin(t), np.cos(t), 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+        return np.array(
+            [
+                [np.cos(t), -np.sin(t), 0, 0],
+                [np.sin(t), np.cos(t), 0, 0],
+                [0, 0, 1, 0],
+                [0, 0, 0, 1],
+            ]
+        )
 
     def rx(t):
-        return np.array([[1, 0, 0, 0], [0, np.cos(t), -np.sin(t), 0], [0, np.sin(t), np.cos(t), 0], [0, 0, 0, 1]])
+        return np.array(
+            [
+                [1, 0, 0, 0],
+                [0, np.cos(t), -np.sin(t), 0],
+                [0, np.sin(t), np.cos(t), 0],
+                [0, 0, 0, 1],
+            ]
+        )
 
     def tr(x, z):
         m = np.eye(4)

@@ -13,9 +13,20 @@ from caranx.table import compute_joint_table, joint_table
 def _signal(t, T):
     w = 2 * np.pi / T
     return (
-        np.stack([0.3 * np.sin(w * t) + 0.1 * np.cos(2 * w * t), 0.2 * np.cos(w * t - 0.5)], axis=-1),
-        np.stack([0.3 * w * np.cos(w * t) - 0.2 * w * np.sin(2 * w * t), -0.2 * w * np.sin(w * t - 0.5)], axis=-1),
-        np.stack([-0.3 * w**2 * np.sin(w * t) - 0.4 * w**2 * np.cos(2 * w * t), -0.2 * w**2 * np.cos(w * t - 0.5)], axis=-1),
+        np.stack(
+            [0.3 * np.sin(w * t) + 0.1 * np.cos(2 * w * t), 0.2 * np.cos(w * t - 0.5)], axis=-1
+        ),
+        np.stack(
+            [0.3 * w * np.cos(w * t) - 0.2 * w * np.sin(2 * w * t), -0.2 * w * np.sin(w * t - 0.5)],
+            axis=-1,
+        ),
+        np.stack(
+            [
+                -0.3 * w**2 * np.sin(w * t) - 0.4 * w**2 * np.cos(2 * w * t),
+                -0.2 * w**2 * np.cos(w * t - 0.5),
+            ],
+            axis=-1,
+        ),
     )
 
 
@@ -33,7 +44,7 @@ def test_spline_passes_through_rows_and_is_periodic():
     T = 1.0
     samples = _signal(np.arange(18) / 18, T)[0]
     ref = PeriodicReference(samples, period_s=T, kind="spline")
-    q, qd, _ = ref(np.arange(18) / 18)
+    q, _qd, _ = ref(np.arange(18) / 18)
     assert np.allclose(q, samples, atol=1e-13)
     a = ref(np.array([0.0, 1.0, 2.0]))
     assert np.allclose(a[0][0], a[0][1]) and np.allclose(a[1][0], a[1][2])
@@ -53,7 +64,7 @@ def test_hold_plays_each_row_for_t_over_m(paper):
 def test_table_reference_rates_match_differences_and_the_wave_fit(paper):
     table = joint_table(paper)
     t = np.linspace(0.0, 1.0, 41)
-    q, qd, qdd = table.at(t)
+    _q, qd, qdd = table.at(t)
     assert np.allclose(table.at(table.times_s)[0], table.angles_rad, atol=1e-12)
     h = 1e-5
     assert np.allclose((table.at(t + h)[0] - table.at(t - h)[0]) / (2 * h), qd, atol=1e-6)

@@ -43,10 +43,10 @@ from caranx.design import FishDesign
 from caranx.errors import ParameterError
 
 __all__ = [
-    "SegmentProfile",
     "BodyProfile",
-    "body_profile",
+    "SegmentProfile",
     "body_points_world",
+    "body_profile",
     "link_angles_world",
     "outline_world",
 ]
@@ -107,8 +107,9 @@ class BodyProfile:
                 f"s must lie on the body, in [0, {self.body_length_m:g}] m; got values in "
                 f"[{np.min(s):g}, {np.max(s):g}]"
             )
-        idx = np.clip(np.searchsorted(self.segment_start_m, s, side="right") - 1, 0,
-                      len(self.segments) - 1)
+        idx = np.clip(
+            np.searchsorted(self.segment_start_m, s, side="right") - 1, 0, len(self.segments) - 1
+        )
         return idx, s - self.segment_start_m[idx]
 
     def depth_at(self, s: Any) -> np.ndarray:
@@ -231,7 +232,9 @@ def outline_world(
     left_parts, right_parts = [], []
     for i, seg in enumerate(prof.segments):
         if i == 0:
-            xi = np.unique(np.concatenate([seg.xi_m, np.linspace(0, seg.length_m, samples_per_segment)]))
+            xi = np.unique(
+                np.concatenate([seg.xi_m, np.linspace(0, seg.length_m, samples_per_segment)])
+            )
             start = pts[..., 0, :]  # the nose; the head axis runs nose -> joint 1
             direction = ang[..., 0:1] + np.pi
         else:

@@ -39,20 +39,20 @@ from caranx import _validate as v
 from caranx.errors import ParameterError
 
 __all__ = [
-    "Head",
-    "Link",
-    "CaudalFin",
-    "Hydro",
-    "Servo",
-    "FishDesign",
-    "BodyWave",
-    "Gait",
-    "Design",
     "FIT_METHODS",
-    "load_design",
-    "save_design",
+    "BodyWave",
+    "CaudalFin",
+    "Design",
+    "FishDesign",
+    "Gait",
+    "Head",
+    "Hydro",
+    "Link",
+    "Servo",
     "design_from_dict",
     "design_to_dict",
+    "load_design",
+    "save_design",
 ]
 
 #: Names of the joint-table fit methods (see :mod:`caranx.fit`).
@@ -393,8 +393,7 @@ class Gait:
             return np.zeros(n_links)
         if len(self.bias_rad) != n_links:
             raise ParameterError(
-                f"gait.bias_rad must give one bias per joint ({n_links}), "
-                f"got {len(self.bias_rad)}"
+                f"gait.bias_rad must give one bias per joint ({n_links}), got {len(self.bias_rad)}"
             )
         return np.array(self.bias_rad)
 
@@ -516,7 +515,7 @@ def _build(cls: type, kwargs: dict[str, Any], where: str) -> Any:
         msg = str(exc)
         prefix = _PREFIX.get(cls.__name__, "")
         if prefix and msg.startswith(prefix):
-            raise ParameterError(where + "." + msg[len(prefix):]) from None
+            raise ParameterError(where + "." + msg[len(prefix) :]) from None
         raise
     except TypeError as exc:  # a missing required key
         missing = [
@@ -527,7 +526,9 @@ def _build(cls: type, kwargs: dict[str, Any], where: str) -> Any:
             and f.default_factory is dataclasses.MISSING
         ]
         if missing:
-            raise ParameterError(f"{where} is missing required key(s): {', '.join(missing)}") from None
+            raise ParameterError(
+                f"{where} is missing required key(s): {', '.join(missing)}"
+            ) from None
         raise ParameterError(f"{where}: {exc}") from None
 
 
@@ -565,8 +566,8 @@ def design_from_dict(data: Mapping[str, Any]) -> Design:
     if "wavelength_m" in wave_d:
         if "k" in wave_d:
             raise ParameterError("gait.wave: give k or wavelength_m, not both")
-        wave_d["k"] = 2.0 * math.pi / v.positive(
-            "gait.wave.wavelength_m", wave_d.pop("wavelength_m"), "m"
+        wave_d["k"] = (
+            2.0 * math.pi / v.positive("gait.wave.wavelength_m", wave_d.pop("wavelength_m"), "m")
         )
     wave = _build(BodyWave, _kwargs(BodyWave, wave_d, "gait.wave"), "gait.wave")
     if "bias_rad" in gait_d:

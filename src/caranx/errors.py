@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CaranxError", "ParameterError", "SimulationError", "DivergenceError"]
+__all__ = ["CaranxError", "DivergenceError", "ParameterError", "SimulationError"]
 
 
 class CaranxError(Exception):

@@ -27,7 +27,7 @@ from caranx.design import BodyWave
 from caranx.errors import SimulationError
 from caranx.wave import wave_y, wave_y_and_slope
 
-__all__ = ["ChainFit", "FIT_METHODS", "fit_chain", "fit_chord", "fit_area", "chain_gap"]
+__all__ = ["FIT_METHODS", "ChainFit", "chain_gap", "fit_area", "fit_chain", "fit_chord"]
 
 
 @dataclass(frozen=True)
@@ -174,7 +174,9 @@ def fit_chain(
     from caranx._validate import choice
 
     choice("method", method, FIT_METHODS)
-    return FIT_METHODS[method](wave, np.asarray(lengths, float), np.atleast_1d(np.asarray(t, float)))
+    return FIT_METHODS[method](
+        wave, np.asarray(lengths, float), np.atleast_1d(np.asarray(t, float))
+    )
 
 
 def chain_gap(

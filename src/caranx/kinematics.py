@@ -59,8 +59,18 @@ def dh_transform(
         out[..., 2, 3] = d
     elif convention == "modified":  # Rx(alpha) Tx(a) Rz(theta) Tz(d)
         out[..., 0, 0], out[..., 0, 1], out[..., 0, 3] = ct, -st, a
-        out[..., 1, 0], out[..., 1, 1], out[..., 1, 2], out[..., 1, 3] = st * ca, ct * ca, -sa, -sa * d
-        out[..., 2, 0], out[..., 2, 1], out[..., 2, 2], out[..., 2, 3] = st * sa, ct * sa, ca, ca * d
+        out[..., 1, 0], out[..., 1, 1], out[..., 1, 2], out[..., 1, 3] = (
+            st * ca,
+            ct * ca,
+            -sa,
+            -sa * d,
+        )
+        out[..., 2, 0], out[..., 2, 1], out[..., 2, 2], out[..., 2, 3] = (
+            st * sa,
+            ct * sa,
+            ca,
+            ca * d,
+        )
     else:
         v.choice("convention", convention, DH_CONVENTIONS)
     out[..., 3, 3] = 1.0
@@ -128,9 +138,9 @@ class DHTable:
 
     def to_markdown(self) -> str:
         """The table as the paper prints it (Table 1): one row per link, angles in degrees."""
+        sub = "i" if self.convention == "standard" else "i-1"
         lines = [
-            f"| link | theta_i (deg) | d_i (m) | a_{'i' if self.convention == 'standard' else 'i-1'} (m) "
-            f"| alpha_{'i' if self.convention == 'standard' else 'i-1'} (deg) |",
+            f"| link | theta_i (deg) | d_i (m) | a_{sub} (m) | alpha_{sub} (deg) |",
             "|---|---|---|---|---|",
         ]
         j = 0
@@ -141,9 +151,7 @@ class DHTable:
                 name = str(j)
             else:
                 th, name = f"{np.degrees(row.theta):g} (fixed)", "tool"
-            lines.append(
-                f"| {name} | {th} | {row.d:g} | {row.a:g} | {np.degrees(row.alpha):g} |"
-            )
+            lines.append(f"| {name} | {th} | {row.d:g} | {row.a:g} | {np.degrees(row.alpha):g} |")
         return "\n".join(lines)
 
 

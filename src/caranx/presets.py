@@ -37,7 +37,7 @@ from caranx.design import (
 )
 from caranx.errors import ParameterError
 
-__all__ = ["DEFAULT_PRESET", "Preset", "get_preset", "preset_names", "preset_sources", "PRESETS"]
+__all__ = ["DEFAULT_PRESET", "PRESETS", "Preset", "get_preset", "preset_names", "preset_sources"]
 
 DEFAULT_PRESET = "paper"
 
@@ -57,6 +57,7 @@ class Preset:
 def _paper_fish(n_links: int = 4) -> FishDesign:
     tail = 0.25
     length = tail / n_links
+
     # Depth tapers from 0.09 m behind the head to 0.02 m at the peduncle; mass per metre of tail
     # falls from 1.6 to 0.8 kg/m (servo + frame + skin), ~0.3 kg of tail in all for N = 4.
     def depth(s: float) -> float:
@@ -124,7 +125,10 @@ _PAPER_SOURCES: dict[str, Source] = {
     "gait.wave.phase_sign": ("assumed", "sin(kx - wt): head-to-tail wave (MODEL.md §2, decided)"),
     "gait.M": ("paper", "an 18 x 4 look-up table (paper, Eq 6)"),
     "gait.method": ("literature", "chord fit of Yu et al. (MODEL.md §3, decided)"),
-    "fish.links[*].length_m": ("assumed", "four equal links of 0.0625 m, a 0.25 m tail (MODEL.md §3)"),
+    "fish.links[*].length_m": (
+        "assumed",
+        "four equal links of 0.0625 m, a 0.25 m tail (MODEL.md §3)",
+    ),
     "fish.links[*].mass_kg": ("assumed", "1.6 to 0.8 kg per metre of tail: servo, frame, skin"),
     "fish.links[*].inertia_kgm2": ("assumed", "slender rod m l^2 / 12 (MODEL.md §5)"),
     "fish.links[*].com_m": ("assumed", "mid-link, l / 2 (MODEL.md §5)"),

@@ -22,7 +22,7 @@ import numpy as np
 
 from caranx import _validate as v
 
-__all__ = ["PeriodicReference", "REFERENCE_KINDS"]
+__all__ = ["REFERENCE_KINDS", "PeriodicReference"]
 
 REFERENCE_KINDS = ("fourier", "spline", "hold")
 

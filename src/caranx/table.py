@@ -29,7 +29,7 @@ from caranx.kinematics import joint_points, link_angles
 from caranx.reference import PeriodicReference
 from caranx.wave import posture_times
 
-__all__ = ["JointTable", "LimitViolation", "ServoLimitCheck", "joint_table", "compute_joint_table"]
+__all__ = ["JointTable", "LimitViolation", "ServoLimitCheck", "compute_joint_table", "joint_table"]
 
 
 @dataclass(frozen=True)
@@ -179,14 +179,38 @@ class JointTable:
         for j, servo in enumerate(servos):
             col = self.angles_rad[:, j]
             for i in np.flatnonzero(col > servo.angle_max_rad):
-                viol.append(LimitViolation(j + 1, int(i), "angle", math.degrees(col[i]),
-                                           math.degrees(servo.angle_max_rad), "deg"))
+                viol.append(
+                    LimitViolation(
+                        j + 1,
+                        int(i),
+                        "angle",
+                        math.degrees(col[i]),
+                        math.degrees(servo.angle_max_rad),
+                        "deg",
+                    )
+                )
             for i in np.flatnonzero(col < servo.angle_min_rad):
-                viol.append(LimitViolation(j + 1, int(i), "angle", math.degrees(col[i]),
-                                           math.degrees(servo.angle_min_rad), "deg"))
+                viol.append(
+                    LimitViolation(
+                        j + 1,
+                        int(i),
+                        "angle",
+                        math.degrees(col[i]),
+                        math.degrees(servo.angle_min_rad),
+                        "deg",
+                    )
+                )
             for i in np.flatnonzero(np.abs(speed[:, j]) > servo.speed_limit_rad_s):
-                viol.append(LimitViolation(j + 1, int(i), "speed", float(speed[i, j]),
-                                           servo.speed_limit_rad_s * np.sign(speed[i, j]), "rad/s"))
+                viol.append(
+                    LimitViolation(
+                        j + 1,
+                        int(i),
+                        "speed",
+                        float(speed[i, j]),
+                        servo.speed_limit_rad_s * np.sign(speed[i, j]),
+                        "rad/s",
+                    )
+                )
         return ServoLimitCheck(
             violations=tuple(viol),
             peak_angle_rad=np.max(np.abs(self.angles_rad), axis=0),

@@ -23,14 +23,14 @@ import numpy as np
 from caranx.design import BodyWave
 
 __all__ = [
-    "wave_y",
-    "wave_dy_dx",
-    "wave_d2y_dx2",
-    "wave_dy_dt",
-    "wave_d2y_dt2",
-    "wave_d2y_dxdt",
-    "wave_y_and_slope",
     "posture_times",
+    "wave_d2y_dt2",
+    "wave_d2y_dx2",
+    "wave_d2y_dxdt",
+    "wave_dy_dt",
+    "wave_dy_dx",
+    "wave_y",
+    "wave_y_and_slope",
 ]
 
 

@@ -142,9 +142,15 @@ def with_design(func: Any) -> Any:
     """
     import functools
     import inspect
+    import typing
 
     sig = inspect.signature(func)
-    own = [p for p in sig.parameters.values() if p.name not in ("design", "design_label")]
+    hints = typing.get_type_hints(func, include_extras=True)
+    own = [
+        p.replace(annotation=hints.get(p.name, p.annotation))
+        for p in sig.parameters.values()
+        if p.name not in ("design", "design_label")
+    ]
     extra = [
         inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, annotation=ann, default=default)
         for name, (ann, default) in _DESIGN_PARAMS.items()

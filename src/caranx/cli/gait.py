@@ -42,12 +42,15 @@ def table(*, design: Any, design_label: str, format: FormatOpt = "text") -> None
     )
     print(
         f"wave: c1 = {w.c1:g}, c2 = {w.c2:g} 1/m, k = {w.k:g} rad/m "
-        f"(lambda = {w.wavelength_m:.4g} m), f = {w.f:g} Hz; row period {t.row_period_s * 1e3:.4g} ms"
+        f"(lambda = {w.wavelength_m:.4g} m), f = {w.f:g} Hz; "
+        f"row period {t.row_period_s * 1e3:.4g} ms"
     )
     print("links (m): " + ", ".join(f"{x:g}" for x in t.link_lengths_m))
     if any(t.bias_rad):
         print("bias (deg): " + ", ".join(f"{math.degrees(b):g}" for b in t.bias_rad))
-    head = f"{'row':>4} {'t (s)':>8} " + " ".join(f"{'theta' + str(j + 1):>9}" for j in range(t.n_links))
+    head = f"{'row':>4} {'t (s)':>8} " + " ".join(
+        f"{'theta' + str(j + 1):>9}" for j in range(t.n_links)
+    )
     print(head + f" {'fit max (mm)':>13}")
     for i in range(t.M):
         vals = " ".join(f"{a:9.3f}" for a in t.angles_deg[i])
@@ -80,12 +83,23 @@ def dh(
                 "design": design_label,
                 "convention": convention,
                 "rows": [
-                    {"joint": j + 1 if r.revolute else None, "theta_offset_deg": math.degrees(r.theta),
-                     "d_m": r.d, "a_m": r.a, "alpha_deg": math.degrees(r.alpha), "revolute": r.revolute}
+                    {
+                        "joint": j + 1 if r.revolute else None,
+                        "theta_offset_deg": math.degrees(r.theta),
+                        "d_m": r.d,
+                        "a_m": r.a,
+                        "alpha_deg": math.degrees(r.alpha),
+                        "revolute": r.revolute,
+                    }
                     for j, r in enumerate(dht.rows)
                 ],
                 "tail_tip": [
-                    {"row": i, "x_m": float(px[i]), "y_m": float(py[i]), "phi_deg": math.degrees(phi[i])}
+                    {
+                        "row": i,
+                        "x_m": float(px[i]),
+                        "y_m": float(py[i]),
+                        "phi_deg": math.degrees(phi[i]),
+                    }
                     for i in range(t.M)
                 ],
             }
@@ -107,10 +121,10 @@ def wave(
     plot: Annotated[Path, typer.Option("--plot", help="Write paper Fig 3 to this PNG file.")],
 ) -> None:
     """Draw the M discrete waves of one period with the fitted chains (paper Fig 3)."""
+    import matplotlib
+
     from caranx._io import atomic_open
     from caranx.viz.gait_plots import plot_waves
-
-    import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -128,9 +142,7 @@ def firmware(
     *,
     design: Any,
     design_label: str,
-    target: Annotated[
-        str, typer.Option("--target", help="c, arduino, micropython, csv or json.")
-    ],
+    target: Annotated[str, typer.Option("--target", help="c, arduino, micropython, csv or json.")],
     out: Annotated[Path, typer.Option("--out", help="File to write.")],
     units: Annotated[
         str, typer.Option("--units", help="Integer units of the C header: centideg or pulse_us.")
@@ -147,7 +159,9 @@ def firmware(
 
 def presets(
     show: Annotated[str | None, typer.Option("--show", help="Show one preset's values.")] = None,
-    toml: Annotated[bool, typer.Option("--toml", help="With --show: print it as a TOML design.")] = False,
+    toml: Annotated[
+        bool, typer.Option("--toml", help="With --show: print it as a TOML design.")
+    ] = False,
 ) -> None:
     """List the named designs, or show one with the unit and source of every value."""
     from caranx.presets import PRESETS, get_preset, preset_names

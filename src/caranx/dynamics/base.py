@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["StateLayout", "DynamicModel"]
+__all__ = ["DynamicModel", "StateLayout"]
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,9 @@ class StateLayout:
             )
 
     @classmethod
-    def for_coordinates(cls, coordinates: tuple[str, ...], units: tuple[str, ...] = ()) -> StateLayout:
+    def for_coordinates(
+        cls, coordinates: tuple[str, ...], units: tuple[str, ...] = ()
+    ) -> StateLayout:
         """Layout of ``[q, qd]`` for the given coordinate names."""
         return cls(tuple(coordinates), tuple(units))
 

@@ -29,7 +29,7 @@ import numpy as np
 from caranx.design import Servo
 from caranx.table import JointTable
 
-__all__ = ["table_to_dict", "table_to_csv"]
+__all__ = ["table_to_csv", "table_to_dict"]
 
 
 def _r(a: Any, nd: int = 10) -> Any:

@@ -39,7 +39,9 @@ __all__ = ["FIRMWARE_TARGETS", "UNITS", "FirmwareTarget", "export_firmware", "ta
 UNITS = ("centideg", "pulse_us")
 
 
-def table_integers(table: JointTable, design: Design, units: str, *, biased: bool = True) -> np.ndarray:
+def table_integers(
+    table: JointTable, design: Design, units: str, *, biased: bool = True
+) -> np.ndarray:
     """The table as integers, shape (M, N): centidegrees or pulse widths (us), rounded."""
     v.choice("units", units, UNITS)
     angles = table.angles_rad if biased else table.angles_rad - table.bias_rad
@@ -78,7 +80,9 @@ def export_c(design: Design, table: JointTable, *, units: str = "centideg") -> s
     name = "caranx_table_centideg" if units == "centideg" else "caranx_table_pulse_us"
     lo, hi = (-32768, 32767) if units == "centideg" else (0, 65535)
     if data.min() < lo or data.max() > hi:
-        raise v.ParameterError(f"table values do not fit {ctype}: range [{data.min()}, {data.max()}]")
+        raise v.ParameterError(
+            f"table values do not fit {ctype}: range [{data.min()}, {data.max()}]"
+        )
     row_us = round(table.row_period_s * 1e6)
     return f"""/*
 {_header_comment(design, table, " * ")}
@@ -198,7 +202,9 @@ void handleLine(char *cmd) {{
     case 's': running = false; writeRow(row); break;
     case 'r': running = true; break;
     case '?': break;
-    default: Serial.println(F("commands: f <hz> | b <joint> <deg> | a <scale> | s | r | ?")); return;
+    default:
+      Serial.println(F("commands: f <hz> | b <joint> <deg> | a <scale> | s | r | ?"));
+      return;
   }}
   printState();
 }}

@@ -27,11 +27,11 @@ from caranx.design import Design
 
 __all__ = [
     "STEP_MODULES",
-    "Step",
-    "Section",
-    "StepOutcome",
     "ReproduceContext",
     "ReproduceResult",
+    "Section",
+    "Step",
+    "StepOutcome",
     "all_steps",
     "reproduce",
 ]

@@ -66,7 +66,10 @@ def _table1(ctx: ReproduceContext) -> None:
     for j, row in enumerate(std.rows):
         wr.writerow([j + 1, f"q{j + 1}", row.d, row.a, math.degrees(row.alpha)])
     f1 = ctx.write_text("tables/table1_dh.csv", buf.getvalue())
-    md = f"Standard convention:\n\n{std.to_markdown()}\n\nModified (Craig) convention:\n\n{mod.to_markdown()}\n"
+    md = (
+        f"Standard convention:\n\n{std.to_markdown()}\n\n"
+        f"Modified (Craig) convention:\n\n{mod.to_markdown()}\n"
+    )
     f2 = ctx.write_text("tables/table1_dh.md", md)
     table = ctx.data.get("table")
     tip_text = ""
@@ -75,7 +78,8 @@ def _table1(ctx: ReproduceContext) -> None:
         tips_mod = mod.tip(table.angles_rad)
         agree = float(np.max(np.abs(tips - tips_mod)))
         tip_text = (
-            f"Over the table's rows the tail tip swings between y = {tips[:, 1, 3].min() * 1e3:.1f} mm "
+            "Over the table's rows the tail tip swings between "
+            f"y = {tips[:, 1, 3].min() * 1e3:.1f} mm "
             f"and {tips[:, 1, 3].max() * 1e3:.1f} mm; the two conventions agree to {agree:.1e}."
         )
     ctx.add_section(
@@ -97,7 +101,9 @@ def _table2(ctx: ReproduceContext) -> None:
 
     table = ctx.data.get("table") or joint_table(ctx.design)
     f1 = ctx.write_text("tables/table2_joint_angles.csv", table_to_csv(table))
-    head = "| row | t (s) | " + " | ".join(f"theta{j + 1} (deg)" for j in range(table.n_links)) + " |"
+    head = (
+        "| row | t (s) | " + " | ".join(f"theta{j + 1} (deg)" for j in range(table.n_links)) + " |"
+    )
     lines = [head, "|" + "---|" * (table.n_links + 2)]
     for i in range(table.M):
         lines.append(
@@ -136,7 +142,9 @@ def _firmware(ctx: ReproduceContext) -> None:
         ctx.write_text(
             "firmware/caranx_gait/caranx_gait.ino", export_firmware(ctx.design, table, "arduino")
         ),
-        ctx.write_text("firmware/caranx_gait.py", export_firmware(ctx.design, table, "micropython")),
+        ctx.write_text(
+            "firmware/caranx_gait.py", export_firmware(ctx.design, table, "micropython")
+        ),
         ctx.write_text("firmware/caranx_gait.csv", export_firmware(ctx.design, table, "csv")),
         ctx.write_text("firmware/caranx_gait.json", export_firmware(ctx.design, table, "json")),
     ]

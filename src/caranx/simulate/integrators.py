@@ -19,7 +19,7 @@ import numpy as np
 from caranx import _validate as v
 from caranx.errors import DivergenceError, SimulationError
 
-__all__ = ["rk4_step", "euler_step", "INTEGRATORS", "integrate_fixed", "integrate_adaptive"]
+__all__ = ["INTEGRATORS", "euler_step", "integrate_adaptive", "integrate_fixed", "rk4_step"]
 
 Rhs = Callable[[float, np.ndarray], np.ndarray]
 
@@ -70,7 +70,7 @@ def integrate_fixed(
     """
     v.positive("dt", dt, "s")
     v.choice("method", method, INTEGRATORS)
-    n = int(round((t_end - t0) / dt))
+    n = round((t_end - t0) / dt)
     if n < 1 or not np.isclose(t0 + n * dt, t_end, rtol=0, atol=1e-9 * max(1.0, abs(t_end))):
         raise v.ParameterError(
             f"duration t_end - t0 must be a positive whole number of steps dt = {dt:g} s, "
@@ -125,5 +125,7 @@ def integrate_adaptive(
         guarded, (t_eval[0], t_eval[-1]), x0, t_eval=t_eval, rtol=rtol, atol=atol, method=method
     )
     if not sol.success:
-        raise SimulationError(f"adaptive integration failed at t = {last['t']:.6g} s: {sol.message}")
+        raise SimulationError(
+            f"adaptive integration failed at t = {last['t']:.6g} s: {sol.message}"
+        )
     return sol.t, sol.y.T

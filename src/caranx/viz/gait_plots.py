@@ -9,7 +9,7 @@ import numpy as np
 from caranx.table import JointTable
 from caranx.wave import wave_y
 
-__all__ = ["plot_waves", "plot_table"]
+__all__ = ["plot_table", "plot_waves"]
 
 
 def plot_waves(table: JointTable, *, ax: Any = None, n_curve: int = 200) -> Any:
