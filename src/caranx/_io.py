@@ -22,8 +22,11 @@ def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".part")
     try:
-        kwargs = {} if "b" in mode else {"encoding": "utf-8", "newline": ""}
-        with os.fdopen(fd, mode, **kwargs) as fh:
+        if "b" in mode:
+            fh_ctx: IO = os.fdopen(fd, mode)
+        else:
+            fh_ctx = os.fdopen(fd, mode, encoding="utf-8", newline="")
+        with fh_ctx as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())

@@ -442,7 +442,7 @@ class Design:
         w = self.gait.wave
         if wavelength_m is not None:
             k = 2.0 * math.pi / v.positive("wave.wavelength_m", wavelength_m, "m")
-        changes = {
+        changes: dict[str, Any] = {
             name: val
             for name, val in dict(c1=c1, c2=c2, k=k, f=f, phase_sign=phase_sign).items()
             if val is not None

@@ -241,7 +241,9 @@ def compute_joint_table(
     from caranx import _validate as v
 
     M = v.integer("M", M, minimum=2)
-    ls = np.asarray(v.float_tuple("link_lengths", np.atleast_1d(link_lengths), "m"))
+    ls: np.ndarray = np.asarray(
+        v.float_tuple("link_lengths", list(np.atleast_1d(link_lengths)), "m"), dtype=float
+    )
     if ls.size == 0:
         raise v.ParameterError("link_lengths must hold at least one link (N >= 1), got none")
     for i, length in enumerate(ls):
