@@ -112,23 +112,21 @@ class BodyProfile:
         )
         return idx, s - self.segment_start_m[idx]
 
-    def depth_at(self, s: Any) -> np.ndarray:
-        """Depth (m) at arc length ``s`` from the nose (m); at a joint, the aft segment's."""
+    def _evaluate(self, s: Any, which: str) -> np.ndarray:
         idx, xi = self._locate(s)
         out = np.empty(np.shape(idx))
         for i, seg in enumerate(self.segments):
             mask = idx == i
-            out[mask] = seg.depth_at(xi[mask])
+            out[mask] = np.interp(xi[mask], seg.xi_m, getattr(seg, which))
         return out[()] if out.ndim == 0 else out
+
+    def depth_at(self, s: Any) -> np.ndarray:
+        """Depth (m) at arc length ``s`` from the nose (m); at a joint, the aft segment's."""
+        return self._evaluate(s, "depth_m")
 
     def width_at(self, s: Any) -> np.ndarray:
         """Width (m) at arc length ``s`` from the nose (m); at a joint, the aft segment's."""
-        idx, xi = self._locate(s)
-        out = np.empty(np.shape(idx))
-        for i, seg in enumerate(self.segments):
-            mask = idx == i
-            out[mask] = seg.width_at(xi[mask])
-        return out[()] if out.ndim == 0 else out
+        return self._evaluate(s, "width_m")
 
 
 def body_profile(fish: FishDesign) -> BodyProfile:

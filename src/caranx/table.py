@@ -178,39 +178,31 @@ class JointTable:
         speed = self.joint_speed_rad_s
         for j, servo in enumerate(servos):
             col = self.angles_rad[:, j]
-            for i in np.flatnonzero(col > servo.angle_max_rad):
-                viol.append(
-                    LimitViolation(
-                        j + 1,
-                        int(i),
-                        "angle",
-                        math.degrees(col[i]),
-                        math.degrees(servo.angle_max_rad),
-                        "deg",
+            checks = (
+                ("angle", col, col > servo.angle_max_rad, servo.angle_max_rad, True),
+                ("angle", col, col < servo.angle_min_rad, servo.angle_min_rad, True),
+                (
+                    "speed",
+                    speed[:, j],
+                    np.abs(speed[:, j]) > servo.speed_limit_rad_s,
+                    servo.speed_limit_rad_s,
+                    False,
+                ),
+            )
+            for quantity, values, broken, limit, in_deg in checks:
+                for i in np.flatnonzero(broken):
+                    value = float(values[i])
+                    lim = limit if in_deg else limit * float(np.sign(value))
+                    viol.append(
+                        LimitViolation(
+                            joint=j + 1,
+                            row=int(i),
+                            quantity=quantity,
+                            value=math.degrees(value) if in_deg else value,
+                            limit=math.degrees(lim) if in_deg else lim,
+                            unit="deg" if in_deg else "rad/s",
+                        )
                     )
-                )
-            for i in np.flatnonzero(col < servo.angle_min_rad):
-                viol.append(
-                    LimitViolation(
-                        j + 1,
-                        int(i),
-                        "angle",
-                        math.degrees(col[i]),
-                        math.degrees(servo.angle_min_rad),
-                        "deg",
-                    )
-                )
-            for i in np.flatnonzero(np.abs(speed[:, j]) > servo.speed_limit_rad_s):
-                viol.append(
-                    LimitViolation(
-                        j + 1,
-                        int(i),
-                        "speed",
-                        float(speed[i, j]),
-                        servo.speed_limit_rad_s * np.sign(speed[i, j]),
-                        "rad/s",
-                    )
-                )
         return ServoLimitCheck(
             violations=tuple(viol),
             peak_angle_rad=np.max(np.abs(self.angles_rad), axis=0),
