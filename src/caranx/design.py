@@ -39,20 +39,20 @@ from caranx import _validate as v
 from caranx.errors import ParameterError
 
 __all__ = [
-    "Head",
-    "Link",
-    "CaudalFin",
-    "Hydro",
-    "Servo",
-    "FishDesign",
-    "BodyWave",
-    "Gait",
-    "Design",
     "FIT_METHODS",
-    "load_design",
-    "save_design",
+    "BodyWave",
+    "CaudalFin",
+    "Design",
+    "FishDesign",
+    "Gait",
+    "Head",
+    "Hydro",
+    "Link",
+    "Servo",
     "design_from_dict",
     "design_to_dict",
+    "load_design",
+    "save_design",
 ]
 
 #: Names of the joint-table fit methods (see :mod:`caranx.fit`).
@@ -393,8 +393,7 @@ class Gait:
             return np.zeros(n_links)
         if len(self.bias_rad) != n_links:
             raise ParameterError(
-                f"gait.bias_rad must give one bias per joint ({n_links}), "
-                f"got {len(self.bias_rad)}"
+                f"gait.bias_rad must give one bias per joint ({n_links}), got {len(self.bias_rad)}"
             )
         return np.array(self.bias_rad)
 
@@ -443,7 +442,7 @@ class Design:
         w = self.gait.wave
         if wavelength_m is not None:
             k = 2.0 * math.pi / v.positive("wave.wavelength_m", wavelength_m, "m")
-        changes = {
+        changes: dict[str, Any] = {
             name: val
             for name, val in dict(c1=c1, c2=c2, k=k, f=f, phase_sign=phase_sign).items()
             if val is not None
@@ -498,9 +497,26 @@ def _to_rad(name: str, value: Any) -> Any:
     return math.radians(v.finite(name, value))
 
 
+_PREFIX = {
+    "Head": "head.",
+    "Link": "link.",
+    "CaudalFin": "caudal_fin.",
+    "Hydro": "hydro.",
+    "Servo": "servo.",
+    "BodyWave": "wave.",
+    "Gait": "gait.",
+}
+
+
 def _build(cls: type, kwargs: dict[str, Any], where: str) -> Any:
     try:
         return cls(**kwargs)
+    except ParameterError as exc:  # name the value by its place in the file
+        msg = str(exc)
+        prefix = _PREFIX.get(cls.__name__, "")
+        if prefix and msg.startswith(prefix):
+            raise ParameterError(where + "." + msg[len(prefix) :]) from None
+        raise
     except TypeError as exc:  # a missing required key
         missing = [
             f.name
@@ -510,7 +526,9 @@ def _build(cls: type, kwargs: dict[str, Any], where: str) -> Any:
             and f.default_factory is dataclasses.MISSING
         ]
         if missing:
-            raise ParameterError(f"{where} is missing required key(s): {', '.join(missing)}") from None
+            raise ParameterError(
+                f"{where} is missing required key(s): {', '.join(missing)}"
+            ) from None
         raise ParameterError(f"{where}: {exc}") from None
 
 
@@ -548,8 +566,8 @@ def design_from_dict(data: Mapping[str, Any]) -> Design:
     if "wavelength_m" in wave_d:
         if "k" in wave_d:
             raise ParameterError("gait.wave: give k or wavelength_m, not both")
-        wave_d["k"] = 2.0 * math.pi / v.positive(
-            "gait.wave.wavelength_m", wave_d.pop("wavelength_m"), "m"
+        wave_d["k"] = (
+            2.0 * math.pi / v.positive("gait.wave.wavelength_m", wave_d.pop("wavelength_m"), "m")
         )
     wave = _build(BodyWave, _kwargs(BodyWave, wave_d, "gait.wave"), "gait.wave")
     if "bias_rad" in gait_d:
@@ -565,7 +583,11 @@ def design_from_dict(data: Mapping[str, Any]) -> Design:
 
 def _plain(obj: Any) -> Any:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _plain(getattr(obj, f.name)) for f in fields(obj) if getattr(obj, f.name) is not None}
+        return {
+            f.name: _plain(getattr(obj, f.name))
+            for f in fields(obj)
+            if getattr(obj, f.name) is not None and getattr(obj, f.name) != ()
+        }
     if isinstance(obj, tuple):
         return [_plain(x) for x in obj]
     return obj
