@@ -17,7 +17,18 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from caranx.swim._kernel_layout import G_A0, G_A1, G_F0, G_F1, G_HEAD, G_PH0, G_T0, G_TAU
+from caranx.swim._kernel_layout import (
+    G_A0,
+    G_A1,
+    G_AD0,
+    G_F0,
+    G_F1,
+    G_FD0,
+    G_HEAD,
+    G_PH0,
+    G_T0,
+    G_TAU,
+)
 from caranx.swim.params import (
     AREA,
     COM,
@@ -350,23 +361,27 @@ def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext
 
 
 @njit(cache=True, fastmath=_FAST)
+def _ramp(x0, x1, xd0, s, e, tau):
+    """Critically damped ramp: value, rate, acceleration (see caranx.swim.gait)."""
+    A = x0 - x1
+    B = A + tau * xd0
+    x = x1 + (A + B * s) * e
+    xd = (B - A - B * s) * e / tau
+    xdd = (A - 2.0 * B + B * s) * e / (tau * tau)
+    return x, xd, xdd
+
+
+@njit(cache=True, fastmath=_FAST)
 def gait_eval(t, g, cr, ci, N, q, qd, qdd):
     """Joint reference at time t into q[3:], qd[3:], qdd[3:] (see caranx.swim.gait)."""
-    t0 = g[G_T0]
     tau = g[G_TAU]
-    dtt = t - t0
-    if tau > 0.0:
-        e = math.exp(-dtt / tau)
-    else:
-        e = 0.0
-    f0, f1 = g[G_F0], g[G_F1]
-    f = f1 + (f0 - f1) * e
-    fdot = -(f0 - f1) * e / tau if tau > 0.0 else 0.0
-    ph = g[G_PH0] + f1 * dtt + (f0 - f1) * tau * (1.0 - e)
-    a0, a1 = g[G_A0], g[G_A1]
-    a = a1 + (a0 - a1) * e
-    ad = -(a0 - a1) * e / tau if tau > 0.0 else 0.0
-    add = (a0 - a1) * e / (tau * tau) if tau > 0.0 else 0.0
+    s = (t - g[G_T0]) / tau
+    e = math.exp(-s)
+    f, fdot, _ = _ramp(g[G_F0], g[G_F1], g[G_FD0], s, e, tau)
+    A = g[G_F0] - g[G_F1]
+    B = A + tau * g[G_FD0]
+    ph = g[G_PH0] + g[G_F1] * (t - g[G_T0]) + tau * (A * (1.0 - e) + B * (1.0 - (1.0 + s) * e))
+    a, ad, add = _ramp(g[G_A0], g[G_A1], g[G_AD0], s, e, tau)
     ang = 2.0 * math.pi * (ph - math.floor(ph))
     c1 = math.cos(ang)
     s1 = math.sin(ang)
@@ -388,12 +403,10 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
             qdd[3 + j] += add * th + 2.0 * ad * dth * f + a * (ddth * f * f + dth * fdot)
         ch, sh = ch * c1 - sh * s1, sh * c1 + ch * s1
     for j in range(N):
-        b0 = g[G_HEAD + j]
-        b1 = g[G_HEAD + N + j]
-        q[3 + j] += b1 + (b0 - b1) * e
-        if tau > 0.0:
-            qd[3 + j] += -(b0 - b1) * e / tau
-            qdd[3 + j] += (b0 - b1) * e / (tau * tau)
+        b, bd, bdd = _ramp(g[G_HEAD + j], g[G_HEAD + N + j], g[G_HEAD + 2 * N + j], s, e, tau)
+        q[3 + j] += b
+        qd[3 + j] += bd
+        qdd[3 + j] += bdd
 
 
 @njit(cache=True)

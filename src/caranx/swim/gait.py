@@ -3,15 +3,18 @@ run-time command (frequency, amplitude scale, per-joint bias) that changes smoot
 
 The joint angles follow ``theta(t) = a(t) Theta(phi(t)) + b(t)`` where ``Theta`` is one
 period of the unbiased gait as a function of the phase ``phi`` (cycles), ``phi' = f(t)``, and
-``f``, ``a`` and ``b`` relax exponentially with time constant ``ramp_s`` from their values at
-the last command to the commanded ones:
+the frequency f, the amplitude scale a and the bias b each follow a critically damped ramp
+with time constant ``ramp_s`` from their value *and rate* at the last command time t0 to the
+commanded value x1:
 
-    f(t) = f1 + (f0 - f1) e,   a(t) = a1 + (a0 - a1) e,   b(t) = b1 + (b0 - b1) e,
-    e = exp(-(t - t0) / ramp_s),   phi(t) = phi0 + f1 (t - t0) + (f0 - f1) ramp_s (1 - e).
+    x(t) = x1 + (A + B s) exp(-s),   s = (t - t0) / ramp_s,   A = x(t0) - x1,
+    B = A + ramp_s xdot(t0),
+    phi(t) = phi0 + f1 (t - t0) + ramp_s [A_f (1 - e^-s) + B_f (1 - (1 + s) e^-s)].
 
-So the wave stays phase-continuous when f changes and the joint rates stay finite when the
-amplitude or the bias jumps. With constant f, a = 1 and b the gait's bias this is exactly the
-joint table played with its smooth Fourier interpolation (``joint_table(design).at(t)``).
+So the wave stays phase-continuous when f changes, and joint angles *and rates* stay
+continuous when any command changes (the accelerations jump by a finite amount). With a
+constant command this is exactly the joint table played with its smooth Fourier
+interpolation (``joint_table(design).at(t)``).
 
 Sources of ``Theta``: ``"table"`` (the gait's M x N table, as the firmware plays it) or
 ``"wave"`` (the chain fitted to the continuous wave at :data:`WAVE_POSTURES` postures per
@@ -23,12 +26,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from caranx import _validate as v
 from caranx.design import Design
-from caranx.swim._kernel_layout import G_A0, G_A1, G_F0, G_F1, G_HEAD, G_PH0, G_T0, G_TAU
+from caranx.swim._kernel_layout import (
+    G_A0,
+    G_A1,
+    G_AD0,
+    G_F0,
+    G_F1,
+    G_FD0,
+    G_HEAD,
+    G_PH0,
+    G_T0,
+    G_TAU,
+)
 
 __all__ = ["GAIT_SOURCES", "WAVE_POSTURES", "GaitCommand", "GaitRamp", "GaitShape", "gait_shape"]
 
@@ -117,49 +132,75 @@ class GaitCommand:
         object.__setattr__(self, "bias_rad", v.float_tuple("bias_rad", self.bias_rad, "rad"))
 
 
+def _ramp(x0: Any, x1: Any, xd0: Any, s: float, tau: float) -> tuple[Any, Any]:
+    e = math.exp(-s)
+    A = x0 - x1
+    B = A + tau * xd0
+    return x1 + (A + B * s) * e, (B - A - B * s) * e / tau
+
+
 @dataclass
 class GaitRamp:
-    """Mutable ramp state of a running gait (lives in the simulator, not in parameters)."""
+    """Mutable ramp state of a running gait (lives in the simulator, not in parameters).
+
+    For f, a and b: the value (``*0``) and rate (``*d0``) at ``t0`` and the target (``*1``).
+    """
 
     n_links: int
     ramp_s: float
     t0: float = 0.0
     f0: float = 1.0
     f1: float = 1.0
+    fd0: float = 0.0
     a0: float = 1.0
     a1: float = 1.0
+    ad0: float = 0.0
     phase0: float = 0.0
     b0: np.ndarray = field(default_factory=lambda: np.zeros(0))
     b1: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    bd0: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def start(cls, shape: GaitShape, command: GaitCommand, ramp_s: float) -> GaitRamp:
         """A ramp already settled on ``command`` at t = 0, phase 0."""
         b = _bias(command, shape.n_links)
         return cls(shape.n_links, v.positive("ramp_s", ramp_s, "s"), 0.0, command.f_hz,
-                   command.f_hz, command.amplitude, command.amplitude, 0.0, b.copy(), b.copy())
+                   command.f_hz, 0.0, command.amplitude, command.amplitude, 0.0, 0.0,
+                   b.copy(), b.copy(), np.zeros(shape.n_links))
 
     def values(self, t: float) -> tuple[float, float, float, np.ndarray]:
         """``(f, phase, a, b)`` at time t."""
-        e = math.exp(-(t - self.t0) / self.ramp_s)
-        f = self.f1 + (self.f0 - self.f1) * e
-        ph = self.phase0 + self.f1 * (t - self.t0) + (self.f0 - self.f1) * self.ramp_s * (1 - e)
-        a = self.a1 + (self.a0 - self.a1) * e
-        return f, ph, a, self.b1 + (self.b0 - self.b1) * e
+        return self._state(t)[:4]
+
+    def _state(self, t: float) -> tuple[Any, ...]:
+        tau = self.ramp_s
+        s = (t - self.t0) / tau
+        e = math.exp(-s)
+        f, fd = _ramp(self.f0, self.f1, self.fd0, s, tau)
+        A = self.f0 - self.f1
+        B = A + tau * self.fd0
+        ph = self.phase0 + self.f1 * (t - self.t0) + tau * (A * (1 - e) + B * (1 - (1 + s) * e))
+        a, ad = _ramp(self.a0, self.a1, self.ad0, s, tau)
+        b, bd = _ramp(self.b0, self.b1, self.bd0, s, tau)
+        return f, ph, a, b, fd, ad, bd
 
     def retarget(self, t: float, command: GaitCommand) -> None:
-        """From time t on, relax towards ``command`` (values stay continuous at t)."""
-        f, ph, a, b = self.values(t)
-        self.t0, self.f0, self.a0, self.phase0, self.b0 = t, f, a, ph, b
+        """From time t on, relax towards ``command`` (values and rates continuous at t)."""
+        f, ph, a, b, fd, ad, bd = self._state(t)
+        self.t0, self.phase0 = t, ph
+        self.f0, self.fd0, self.a0, self.ad0, self.b0, self.bd0 = f, fd, a, ad, b, bd
         self.f1, self.a1, self.b1 = command.f_hz, command.amplitude, _bias(command, self.n_links)
 
     def pack(self) -> np.ndarray:
         """The parameter vector the kernel reads."""
-        g = np.zeros(G_HEAD + 2 * self.n_links)
-        g[G_T0], g[G_TAU], g[G_F0], g[G_F1] = self.t0, self.ramp_s, self.f0, self.f1
-        g[G_A0], g[G_A1], g[G_PH0] = self.a0, self.a1, self.phase0
-        g[G_HEAD : G_HEAD + self.n_links] = self.b0
-        g[G_HEAD + self.n_links :] = self.b1
+        n = self.n_links
+        g = np.zeros(G_HEAD + 3 * n)
+        g[G_T0], g[G_TAU], g[G_F0], g[G_F1], g[G_FD0] = (self.t0, self.ramp_s, self.f0,
+                                                         self.f1, self.fd0)
+        g[G_A0], g[G_A1], g[G_AD0], g[G_PH0] = self.a0, self.a1, self.ad0, self.phase0
+        g[G_HEAD : G_HEAD + n] = self.b0
+        g[G_HEAD + n : G_HEAD + 2 * n] = self.b1
+        g[G_HEAD + 2 * n :] = self.bd0
         return g
 
 

@@ -1,0 +1,226 @@
+"""The compiled kernel against the readable reference equations, and the gait references."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from caranx.presets import get_preset
+from caranx.swim import _kernel as K
+from caranx.swim import model
+from caranx.swim.fluid import FLUID_MODELS
+from caranx.swim.gait import GaitCommand, GaitRamp, gait_shape
+from caranx.swim.params import swim_params
+from caranx.table import joint_table
+
+
+def _design(n):
+    return get_preset("paper").with_overrides(links_m=[0.25 / n] * n)
+
+
+def _work(n):
+    return (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
+            np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
+            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64))
+
+
+@pytest.mark.parametrize("n_links", [1, 2, 4, 7])
+@pytest.mark.parametrize("fluid", sorted(FLUID_MODELS))
+def test_kernel_equals_reference(n_links, fluid):
+    rng = np.random.default_rng(n_links)
+    d = _design(n_links)
+    p = swim_params(d.fish, fluid, head_drag=True, current_mps=(0.12, -0.07))
+    p.scalars[5] = 0.02  # joint damping
+    n = p.n_dof
+    for _ in range(3):
+        q = rng.normal(size=n) * 0.5
+        qd = rng.normal(size=n)
+        free = rng.random(n) < 0.6
+        free[0] = True
+        qk = rng.normal(size=n)
+        tau = np.zeros(n)
+        tau[3:] = rng.normal(size=n_links)
+        eb = np.array([n_links])
+        el = np.array([[0.01, 0.004]])
+        ef = np.array([[0.3, -0.2]])
+        kin = model.kinematics(p, q, qd)
+        pt = kin.com[n_links] + el[0, 0] * kin.t[n_links] + el[0, 1] * kin.n[n_links]
+        qdd_ref, app_ref = model.solve_accelerations(
+            p, q, qd, qk, free, tau, ext_body=eb, ext_point=pt[None], ext_force=ef)
+        qdd = np.where(free, 0.0, qk)
+        app = np.zeros(n)
+        K.accel(q, qd, qdd, free, tau, np.zeros(n), p.bodies, p.segments, p.scalars, eb, el,
+                ef, _work(n), app, True)
+        assert np.allclose(qdd, qdd_ref, rtol=1e-11, atol=1e-11 * np.max(np.abs(qdd_ref)))
+        assert np.allclose(app, app_ref, rtol=1e-11, atol=1e-11 * np.max(np.abs(app_ref)))
+
+
+def test_mass_matrix_symmetric_positive_definite_and_fluid_adds_mass():
+    d = _design(4)
+    rng = np.random.default_rng(3)
+    q, qd = rng.normal(size=7), rng.normal(size=7)
+    dry = swim_params(d.fish, "none")
+    wet = swim_params(d.fish, "lighthill")
+    Md, _ = model.mass_matrix(dry, model.kinematics(dry, q, qd))
+    Mw, _ = model.mass_matrix(wet, model.kinematics(wet, q, qd))
+    for M in (Md, Mw):
+        assert np.allclose(M, M.T, atol=1e-14)
+        assert np.min(np.linalg.eigvalsh(M)) > 0
+    assert np.min(np.linalg.eigvalsh(Mw - Md)) > -1e-12  # added mass is positive semi-definite
+    # surge: slender-body added mass has no tangential part, sway does
+    assert Mw[1, 1] > Md[1, 1] * 1.5
+
+
+def test_rigid_bias_forces_follow_from_the_lagrangian():
+    """Rigid bodies: h = dM/dt qd - 1/2 d/dq (qd^T M qd) (Lagrange), by finite differences."""
+    d = _design(4)
+    p = swim_params(d.fish, "none")
+    rng = np.random.default_rng(5)
+    q, qd = rng.normal(size=7) * 0.5, rng.normal(size=7)
+    eps = 1e-6
+
+    def M_of(qq):
+        return model.mass_matrix(p, model.kinematics(p, qq, qd))[0]
+
+    dMdt = (M_of(q + eps * qd) - M_of(q - eps * qd)) / (2 * eps)
+    grad = np.array([
+        0.5 * qd @ ((M_of(q + eps * e) - M_of(q - eps * e)) / (2 * eps)) @ qd
+        for e in np.eye(7)
+    ])
+    _, h = model.mass_matrix(p, model.kinematics(p, q, qd))
+    assert np.allclose(h, dMdt @ qd - grad, atol=1e-7 * np.max(np.abs(h)))
+
+
+def test_added_mass_uses_the_inertial_normal_acceleration():
+    """M_a qdd + h_a == sum_b G_b^T A_b (n_b . a_c, alpha) with a_c the CoM's true
+    acceleration (finite differences of its velocity along the motion): no Jdot qd dropped."""
+    d = _design(4)
+    wet, dry = swim_params(d.fish, "reactive"), swim_params(d.fish, "none")
+    rng = np.random.default_rng(9)
+    q, qd, qdd = rng.normal(size=7) * 0.5, rng.normal(size=7), rng.normal(size=7)
+    kin = model.kinematics(wet, q, qd)
+    Mw, hw = model.mass_matrix(wet, kin)
+    Md, hd = model.mass_matrix(dry, kin)
+    lhs = (Mw - Md) @ qdd + (hw - hd)
+    h = 1e-5
+    kp = model.kinematics(wet, q + h * qd + h * h / 2 * qdd, qd + h * qdd)
+    km = model.kinematics(wet, q - h * qd + h * h / 2 * qdd, qd - h * qdd)
+    a_c = (kp.com_vel - km.com_vel) / (2 * h)
+    rhs = np.zeros(7)
+    for b in range(5):
+        bd = wet.bodies[b]
+        A = np.array([[bd[4], bd[5]], [bd[5], bd[6]]])
+        G = np.vstack([kin.n[b] @ kin.com_J[b], kin.E[b]])
+        rhs += G.T @ A @ np.array([kin.n[b] @ a_c[b], kin.E[b] @ qdd])
+    assert np.allclose(lhs, rhs, atol=1e-7 * np.max(np.abs(rhs)))
+
+
+def test_gait_eval_plays_the_joint_table(paper):
+    shape = gait_shape(paper, "table")
+    ramp = GaitRamp.start(shape, GaitCommand(paper.gait.wave.f, 1.0, (0.05, 0.0, -0.02, 0.01)),
+                          0.5)
+    t = np.linspace(0, 2.3, 37)
+    d = paper.with_overrides(bias_rad=[0.05, 0.0, -0.02, 0.01])
+    ref_q, ref_qd, ref_qdd = joint_table(d).at(t)
+    n = 7
+    for i, ti in enumerate(t):
+        q, qd, qdd = np.zeros(n), np.zeros(n), np.zeros(n)
+        K.gait_eval(ti, ramp.pack(), shape.cr, shape.ci, 4, q, qd, qdd)
+        assert np.allclose(q[3:], ref_q[i], atol=1e-12)
+        assert np.allclose(qd[3:], ref_qd[i], atol=1e-10)
+        assert np.allclose(qdd[3:], ref_qdd[i], atol=1e-8)
+
+
+def test_wave_source_follows_the_chord_fit_of_the_continuous_wave(paper):
+    from caranx.fit import fit_chain
+
+    shape = gait_shape(paper, "wave")
+    t = np.array([0.123, 0.456, 0.789])
+    fit = fit_chain(paper.gait.wave, paper.fish.link_lengths, t, method="chord")
+    assert np.max(np.abs(shape.evaluate(t * paper.gait.wave.f) - fit.theta)) < 1e-9
+
+
+def test_ramped_command_is_continuous_and_its_derivatives_are_consistent(paper):
+    shape = gait_shape(paper)
+    ramp = GaitRamp.start(shape, GaitCommand(1.0), 0.3)
+    ramp.retarget(0.7, GaitCommand(2.0, 0.5, (0.1, 0.1, 0.1, 0.1)))
+
+    def ev(t):
+        q, qd, qdd = np.zeros(7), np.zeros(7), np.zeros(7)
+        K.gait_eval(t, ramp.pack(), shape.cr, shape.ci, 4, q, qd, qdd)
+        return q[3:], qd[3:], qdd[3:]
+
+    before = GaitRamp.start(shape, GaitCommand(1.0), 0.3)
+
+    def ev0(t):
+        q, qd, qdd = np.zeros(7), np.zeros(7), np.zeros(7)
+        K.gait_eval(t, before.pack(), shape.cr, shape.ci, 4, q, qd, qdd)
+        return q[3:], qd[3:]
+
+    q0, qd0 = ev0(0.7)
+    q1, qd1, _ = ev(0.7)
+    assert np.allclose(q0, q1, atol=1e-12) and np.allclose(qd0, qd1, atol=1e-12)
+    # a second change in mid-ramp keeps angles and rates continuous too
+    qa, qda, _ = ev(1.0)
+    ramp.retarget(1.0, GaitCommand(0.8, 1.2, (-0.1, 0.0, 0.0, 0.1)))
+    qb, qdb, _ = ev(1.0)
+    assert np.allclose(qa, qb, atol=1e-12) and np.allclose(qda, qdb, atol=1e-12)
+    h = 1e-5
+    for t in (0.9, 1.3, 2.5):
+        q, qd, qdd = ev(t)
+        assert np.allclose((ev(t + h)[0] - ev(t - h)[0]) / (2 * h), qd, atol=1e-6)
+        assert np.allclose((ev(t + h)[1] - ev(t - h)[1]) / (2 * h), qdd, atol=1e-4)
+    # long after the change: f = 0.8 Hz, amplitude 1.2, the new bias
+    f, ph, a, b = ramp.values(20.0)
+    assert math.isclose(f, 0.8, rel_tol=1e-9) and math.isclose(a, 1.2, rel_tol=1e-9)
+    assert np.allclose(b, [-0.1, 0.0, 0.0, 0.1])
+    q, _, _ = ev(20.0)
+    assert np.allclose(q, 1.2 * shape.evaluate(ph)[0] + b, atol=1e-9)
+    # the phase is the integral of f: check by quadrature of f(t)
+    from scipy.integrate import quad
+
+    f_of = lambda t: ramp.values(t)[0]  # noqa: E731
+    _, ph1, _, _ = ramp.values(1.0)
+    assert math.isclose(ph - ph1, quad(f_of, 1.0, 20.0, limit=200)[0], rel_tol=1e-9)
+
+
+def test_fixed_step_kernel_trajectory_equals_reference_rk4(paper):
+    """The compiled RK4 loop against scipy-free RK4 over the reference right-hand side."""
+    from caranx.simulate.integrators import integrate_fixed
+    from caranx.swim.simulate import SwimSimulator
+
+    sim = SwimSimulator(paper, method="rk4", dt=2e-3, record_dt=0.02)
+    sim.advance(0.4)
+    res = sim.result()
+    p = sim.params
+    shape, ramp = sim.shape, sim._ramp
+    n = 7
+    free = np.array([True, True, True, False, False, False, False])
+
+    def gait(t):
+        q, qd, qdd = np.zeros(n), np.zeros(n), np.zeros(n)
+        K.gait_eval(t, ramp.pack(), shape.cr, shape.ci, 4, q, qd, qdd)
+        return q, qd, qdd
+
+    def f(t, xh):  # head state only: x, y, psi and rates
+        qg, qdg, qddg = gait(t)
+        q = np.concatenate([xh[:3], qg[3:]])
+        qd = np.concatenate([xh[3:], qdg[3:]])
+        qdd, _ = model.solve_accelerations(p, q, qd, qddg, free)
+        return np.concatenate([xh[3:], qdd[:3]])
+
+    x0 = np.concatenate([res.q[0, :3], res.qd[0, :3]])
+    _, xh = integrate_fixed(f, x0, 0.4, 2e-3)
+    assert np.allclose(xh[::10, :3], res.q[:, :3], atol=1e-12)
+    assert np.allclose(xh[::10, 3:], res.qd[:, :3], atol=1e-11)
+
+
+def test_adaptive_reference_agrees_with_fixed_steps(paper):
+    from caranx.swim.simulate import simulate_swim
+
+    a = simulate_swim(paper, 1.0, method="adaptive", record_dt=0.05)
+    r = simulate_swim(paper, 1.0, method="rk4", dt=5e-4, record_dt=0.05)
+    assert np.allclose(a.q, r.q, atol=1e-8)
+    assert np.allclose(a.joint_torque, r.joint_torque, atol=1e-6)
