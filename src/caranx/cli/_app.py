@@ -10,6 +10,7 @@ import typer
 #: Command modules, in the order their commands appear in ``caranx --help``.
 COMMAND_MODULES = (
     "caranx.cli.gait",
+    "caranx.cli.swim",
     "caranx.cli.reproduce",
 )
 

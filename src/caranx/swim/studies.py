@@ -1,0 +1,127 @@
+"""Speed and turning studies: forward speed against f, c1 and tail length; turning radius
+against joint bias (the relations the paper's pool experiments describe in words).
+
+Each study runs the free swimmer (:func:`~caranx.swim.simulate.simulate_swim`, one run after
+the other) on copies of one design with one value changed and returns a :class:`Study`: the
+swept values and the metrics of each run. For thousands of gaits of one fish use
+:func:`~caranx.swim.simulate.simulate_batch` instead.
+
+Examples
+--------
+>>> from caranx.presets import get_preset
+>>> from caranx.swim.studies import speed_vs_frequency
+>>> s = speed_vs_frequency(get_preset("paper"), [0.5, 1.0], duration_s=4.0)
+>>> s.values.tolist(), bool(s.speed_mps[1] > s.speed_mps[0])
+([0.5, 1.0], True)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from caranx import _validate as v
+from caranx.design import Design
+from caranx.swim.metrics import SwimMetrics
+from caranx.swim.simulate import SwimOptions, simulate_swim
+
+__all__ = [
+    "Study",
+    "speed_vs_c1",
+    "speed_vs_frequency",
+    "speed_vs_tail_length",
+    "turning_vs_bias",
+]
+
+
+@dataclass(frozen=True)
+class Study:
+    """A one-parameter sweep.
+
+    Attributes
+    ----------
+    parameter : str
+        What was swept (``"f"``, ``"c1"``, ``"tail_length_m"``, ``"bias_deg"``).
+    unit : str
+    values : ndarray, shape (n,)
+    metrics : tuple of SwimMetrics
+    """
+
+    parameter: str
+    unit: str
+    values: np.ndarray
+    metrics: tuple[SwimMetrics, ...]
+
+    @property
+    def speed_mps(self) -> np.ndarray:
+        """Mean forward speed of each run (m/s)."""
+        return np.array([m.speed_mps for m in self.metrics])
+
+    @property
+    def turning_radius_m(self) -> np.ndarray:
+        """Turning radius of each run (m; NaN when straight)."""
+        return np.array([np.nan if m.turning_radius_m is None else m.turning_radius_m
+                         for m in self.metrics])
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for JSON."""
+        return {"parameter": self.parameter, "unit": self.unit, "values": self.values.tolist(),
+                "metrics": [m.to_dict() for m in self.metrics]}
+
+    def to_markdown(self) -> str:
+        """A table: value, speed, Strouhal number, turning radius, power."""
+        rows = [f"| {self.parameter} ({self.unit}) | speed (m/s) | speed (BL/s) | St | "
+                "turning radius (m) | mean power (W) |", "|---|---|---|---|---|---|"]
+        for x, m in zip(self.values, self.metrics, strict=True):
+            st = "-" if m.strouhal is None else f"{m.strouhal:.3f}"
+            r = "straight" if m.turning_radius_m is None else f"{m.turning_radius_m:.3f}"
+            rows.append(f"| {x:g} | {m.speed_mps:.3f} | {m.speed_bl_per_s:.3f} | {st} | {r} | "
+                        f"{m.mean_power_w:.4f} |")
+        return "\n".join(rows)
+
+
+def _run(designs: list[Design], duration_s: float, options: SwimOptions | None,
+         **kwargs: Any) -> tuple[SwimMetrics, ...]:
+    v.positive("duration_s", duration_s, "s")
+    return tuple(simulate_swim(d, duration_s, options, **kwargs).metrics() for d in designs)
+
+
+def speed_vs_frequency(design: Design, f_hz: Sequence[float], *, duration_s: float = 12.0,
+                       options: SwimOptions | None = None, **kwargs: Any) -> Study:
+    """Forward speed against tail-beat frequency f (Hz)."""
+    vals = np.asarray(v.float_tuple("f_hz", f_hz, "Hz"))
+    return Study("f", "Hz", vals,
+                 _run([design.with_overrides(f=float(f)) for f in vals], duration_s, options,
+                      **kwargs))
+
+
+def speed_vs_c1(design: Design, c1: Sequence[float], *, duration_s: float = 12.0,
+                options: SwimOptions | None = None, **kwargs: Any) -> Study:
+    """Forward speed against the linear amplitude envelope c1 (-)."""
+    vals = np.asarray(v.float_tuple("c1", c1))
+    return Study("c1", "-", vals,
+                 _run([design.with_overrides(c1=float(c)) for c in vals], duration_s, options,
+                      **kwargs))
+
+
+def speed_vs_tail_length(design: Design, tail_length_m: Sequence[float], *,
+                         duration_s: float = 12.0, options: SwimOptions | None = None,
+                         **kwargs: Any) -> Study:
+    """Forward speed against tail length (m): the design's links scaled uniformly."""
+    vals = np.asarray(v.float_tuple("tail_length_m", tail_length_m, "m"))
+    base = design.fish.link_lengths
+    designs = [design.with_overrides(links_m=list(base * (L / base.sum()))) for L in vals]
+    return Study("tail_length_m", "m", vals, _run(designs, duration_s, options, **kwargs))
+
+
+def turning_vs_bias(design: Design, bias_deg: Sequence[float], *, duration_s: float = 12.0,
+                    options: SwimOptions | None = None, **kwargs: Any) -> Study:
+    """Turning radius against a joint bias (deg, the same on every joint; + = right)."""
+    vals = np.asarray(v.float_tuple("bias_deg", bias_deg, "deg"))
+    n = design.fish.n_links
+    designs = [design.with_overrides(bias_rad=[math.radians(b)] * n) for b in vals]
+    return Study("bias_deg", "deg", vals, _run(designs, duration_s, options, **kwargs))
