@@ -51,3 +51,19 @@ def test_swim_errors_are_one_line(run_cli):
         code, out, err = run_cli("swim", *args)
         assert code == 2 and out == ""
         assert err.startswith("caranx: error:") and word in err and len(err.splitlines()) == 1
+
+
+def test_reproduce_swim_steps(tmp_path):
+    from caranx.presets import get_preset
+    from caranx.report.reproduce import reproduce
+
+    res = reproduce(get_preset("paper"), tmp_path, quick=True, only=["swim", "turning"])
+    assert res.ok, [o.error for o in res.failed]
+    study = json.loads((tmp_path / "swim" / "speed_vs_f.json").read_text())
+    speeds = [m["speed_mps"] for m in study["metrics"]]
+    assert speeds == sorted(speeds) and speeds[0] > 0
+    turn = json.loads((tmp_path / "swim" / "turning_vs_bias.json").read_text())
+    radii = [m["turning_radius_m"] for m in turn["metrics"]]
+    assert radii[0] > radii[1] > 0
+    assert (tmp_path / "figures" / "swim_path.png").exists()
+    assert "fish swims" in (tmp_path / "summary.md").read_text()
