@@ -21,9 +21,7 @@ def _design(n):
 
 
 def _work(n):
-    return (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
-            np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
-            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64))
+    return K.make_work(n - 3)
 
 
 @pytest.mark.parametrize("n_links", [1, 2, 4, 7])

@@ -80,6 +80,7 @@ def make_work(n_links: int) -> tuple:
         np.zeros((n, n)),  # sub-matrix for the solve
         np.zeros(n),  # sub rhs
         np.zeros(n, dtype=np.int64),  # free index list
+        np.zeros((n, 4)),  # Jacobian columns of one body
     )
 
 
@@ -183,7 +184,7 @@ def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext
 
     ``mdiag`` (n,) is added to the diagonal of M for the solve only: the implicit part of the
     servo loop (``kp dt^2 + kd dt``) in the semi-implicit step; zeros otherwise."""
-    M, Q, pts, vel, bia, tn, om, com, S, r, idx = work
+    M, Q, pts, vel, bia, tn, om, com, S, r, idx, cols = work
     nb = bodies.shape[0]
     n = nb + 2
     N = nb - 1
@@ -216,29 +217,29 @@ def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext
         m1 = bodies[b, M1] if react else 0.0
         m2 = bodies[b, M2] if react else 0.0
         an_bias = nx * ax + ny * ay
-        # columns: 0 -> (1, 0), 1 -> (0, 1), 2 + i -> perp(C - pivot_i)
-        for r_ in range(min(na + 2, rmax)):
-            if r_ == 0:
-                jrx, jry, gr, er = 1.0, 0.0, nx, 0.0
-            elif r_ == 1:
-                jrx, jry, gr, er = 0.0, 1.0, ny, 0.0
-            else:
-                px = cx - pts[r_ - 2, 0]
-                py = cy - pts[r_ - 2, 1]
-                jrx, jry, gr, er = -py, px, tx * px + ty * py, 1.0
+        # columns: 0 -> (1, 0), 1 -> (0, 1), 2 + i -> perp(C - pivot_i); per column the
+        # CoM Jacobian (jx, jy), its normal part g = n . J and the angular part e
+        nc = na + 2
+        cols[0, 0], cols[0, 1], cols[0, 2], cols[0, 3] = 1.0, 0.0, nx, 0.0
+        cols[1, 0], cols[1, 1], cols[1, 2], cols[1, 3] = 0.0, 1.0, ny, 0.0
+        for c_ in range(2, nc):
+            px = cx - pts[c_ - 2, 0]
+            py = cy - pts[c_ - 2, 1]
+            cols[c_, 0] = -py
+            cols[c_, 1] = px
+            cols[c_, 2] = tx * px + ty * py
+            cols[c_, 3] = 1.0
+        ie = inertia + m2
+        for r_ in range(min(nc, rmax)):
+            jrx, jry, gr, er = cols[r_, 0], cols[r_, 1], cols[r_, 2], cols[r_, 3]
             Q[r_] -= m * (jrx * ax + jry * ay) + (m0 * gr + m1 * er) * an_bias
-            for c_ in range(r_, na + 2):
-                if c_ == 0:
-                    jcx, jcy, gc, ec = 1.0, 0.0, nx, 0.0
-                elif c_ == 1:
-                    jcx, jcy, gc, ec = 0.0, 1.0, ny, 0.0
-                else:
-                    px = cx - pts[c_ - 2, 0]
-                    py = cy - pts[c_ - 2, 1]
-                    jcx, jcy, gc, ec = -py, px, tx * px + ty * py, 1.0
-                val = (m * (jrx * jcx + jry * jcy) + inertia * er * ec
-                       + m0 * gr * gc + m1 * (gr * ec + er * gc) + m2 * er * ec)
-                M[r_, c_] += val
+            a1 = m * jrx
+            a2 = m * jry
+            a3 = m0 * gr + m1 * er
+            a4 = m1 * gr + ie * er
+            for c_ in range(r_, nc):
+                M[r_, c_] += (a1 * cols[c_, 0] + a2 * cols[c_, 1] + a3 * cols[c_, 2]
+                              + a4 * cols[c_, 3])
         # body wrench (world force at the CoM and moment)
         vx = com[b, 2] - cux
         vy = com[b, 3] - cuy
@@ -470,7 +471,7 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     n = x.shape[0] // 2
     work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
             np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
-            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64))
+            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros((n, 4)))
     k1 = np.zeros(2 * n)
     k2 = np.zeros(2 * n)
     k3 = np.zeros(2 * n)
@@ -566,7 +567,7 @@ def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, e
     n = x.shape[0] // 2
     work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
             np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
-            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64))
+            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros((n, 4)))
     xs = x.copy()
     dx = np.zeros(2 * n)
     out = np.zeros((4, n))

@@ -89,16 +89,22 @@ class GaitShape:
 
 def gait_shape(design: Design, source: str = "table") -> GaitShape:
     """The gait shape of a design (see the module docstring)."""
-    from caranx.reference import PeriodicReference
-    from caranx.table import compute_joint_table
+    from caranx.fit import fit_chain
+    from caranx.wave import posture_times
 
     v.choice("source", source, GAIT_SOURCES)
     g = design.gait
     M = g.M if source == "table" else WAVE_POSTURES
-    table = compute_joint_table(g.wave, design.fish.link_lengths, M=M, method=g.method)
-    ref = PeriodicReference(table.angles_rad, period_s=1.0, kind="fourier")
-    ref(np.zeros(1))  # fills the coefficient cache
-    coef = ref._cache["coef"]
+    # the unbiased table (what compute_joint_table fits, without its fit-error report) and
+    # its trigonometric interpolant, the same coefficients as PeriodicReference("fourier")
+    theta = fit_chain(g.wave, design.fish.link_lengths, posture_times(g.wave, M),
+                      method=g.method).theta
+    coef = np.fft.rfft(theta, axis=0) / M
+    wts = np.full(coef.shape[0], 2.0)
+    wts[0] = 1.0
+    if M % 2 == 0:
+        wts[-1] = 1.0
+    coef = coef * wts[:, None]
     return GaitShape(
         cr=np.ascontiguousarray(coef.real),
         ci=np.ascontiguousarray(coef.imag),

@@ -547,27 +547,32 @@ def simulate_batch(
     for i, d in enumerate(designs):
         if d.fish != fish:
             raise v.ParameterError(f"designs[{i}] has a different fish; a batch shares the body")
-    sims = [SwimSimulator(d, opts) for d in designs]
-    H = max(s.shape.cr.shape[0] for s in sims)
+    proto = SwimSimulator(designs[0], opts)
+    shapes = [proto.shape] + [gait_shape(d, opts.source) for d in designs[1:]]
+    ramps = [GaitRamp.start(sh, GaitCommand(sh.f_hz, 1.0, tuple(sh.bias_rad)), opts.ramp_s)
+             for sh in shapes]
+    H = max(sh.cr.shape[0] for sh in shapes)
     N = fish.n_links
-    CR = np.zeros((len(sims), H, N))
-    CI = np.zeros((len(sims), H, N))
-    G = np.zeros((len(sims), sims[0]._ramp.pack().size))
-    X0 = np.array([s._x for s in sims])
-    for i, s in enumerate(sims):
-        h = s.shape.cr.shape[0]
-        CR[i, :h], CI[i, :h] = s.shape.cr, s.shape.ci
-        G[i] = s._ramp.pack()
+    n = proto._n
+    CR = np.zeros((len(shapes), H, N))
+    CI = np.zeros((len(shapes), H, N))
+    G = np.array([r.pack() for r in ramps])
+    X0 = np.zeros((len(shapes), 2 * n))
+    for i, sh in enumerate(shapes):
+        h = sh.cr.shape[0]
+        CR[i, :h], CI[i, :h] = sh.cr, sh.ci
+        q, qd, qdd = np.zeros(n), np.zeros(n), np.zeros(n)
+        K.gait_eval(0.0, G[i], sh.cr, sh.ci, N, q, qd, qdd)
+        X0[i, 3:n], X0[i, n + 3 :] = q[3:], qd[3:]
     nsteps = round(duration / opts.dt)
     every = opts.record_every
     nrec = nsteps // every + 1
-    n = sims[0]._n
-    rec_t = np.zeros((len(sims), nrec))
-    rec_x = np.zeros((len(sims), nrec, 2 * n))
-    status = np.zeros(len(sims), dtype=np.int64)
+    rec_t = np.zeros((len(shapes), nrec))
+    rec_x = np.zeros((len(shapes), nrec, 2 * n))
+    status = np.zeros(len(shapes), dtype=np.int64)
     K.run_batch(X0, opts.dt, nsteps, every, 0 if opts.mode == "prescribed" else 1,
-                METHODS[opts.method], sims[0]._free, G, CR, CI, sims[0]._servo,
-                sims[0].params.bodies, sims[0].params.segments, sims[0].params.scalars,
+                METHODS[opts.method], proto._free, G, CR, CI, proto._servo,
+                proto.params.bodies, proto.params.segments, proto.params.scalars,
                 opts.max_abs, rec_t, rec_x, status)
     head = rec_x[:, :, [0, 1, 2, n, n + 1, n + 2]]
     return BatchResult(rec_t[0], head, status)
