@@ -1,0 +1,190 @@
+"""Benchmark of the free swimmer (issue 4), with MuJoCo as the yardstick.
+
+Run from a checkout: ``PYTHONPATH=src python benchmarks/bench_swim.py [--quick]``.
+MuJoCo is optional (``pip install "caranx[bench]"``); without it that part is skipped.
+
+1. One fish, the default 5-body design (head + 4 links), 10 s of swimming at a 1 ms step,
+   prescribed and actuated joints, semi-implicit Euler (the controller-in-the-loop method),
+   one core: wall time and times faster than real time (best of 5, compiled and warm).
+2. A batch of 1,000 gaits (f and c1 varied) x 10 s on all cores (numba ``prange``), with
+   the set-up (1,000 joint-table fits in Python) timed separately.
+3. MuJoCo: a 5-body planar swimmer of the same sizes and masses (ellipsoid geoms, MuJoCo's
+   ellipsoid fluid model with water's density and viscosity, position servos on the joints
+   fed the same gait), 10 s at the same 1 ms step: a Python loop of ``mj_step`` and the
+   native ``rollout``. The ratio is MuJoCo's wall time over caranx's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import time
+
+import numpy as np
+
+
+def _best(fn, repeat: int) -> float:
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bench_single(duration: float = 10.0, repeat: int = 5) -> dict[str, float]:
+    from caranx.presets import get_preset
+    from caranx.swim.simulate import SwimSimulator
+
+    d = get_preset("paper")
+    out = {}
+    for mode in ("prescribed", "actuated"):
+        sim = SwimSimulator(d, mode=mode, dt=1e-3, record_dt=0.01)
+        sim.advance(0.01)  # compile / warm up
+
+        def run(sim=sim):
+            sim.advance(duration)
+
+        out[mode] = _best(run, repeat)
+    return out
+
+
+def bench_batch(n: int = 1000, duration: float = 10.0) -> dict[str, float]:
+    from caranx.presets import get_preset
+    from caranx.swim.simulate import simulate_batch
+
+    d = get_preset("paper")
+    rng = np.random.default_rng(0)
+    fs = rng.uniform(0.5, 2.0, n)
+    c1s = rng.uniform(0.1, 0.4, n)
+    simulate_batch([d, d.with_overrides(f=1.5)], 0.1, record_dt=0.1)  # compile
+    t0 = time.perf_counter()
+    designs = [d.with_overrides(f=float(f), c1=float(c)) for f, c in zip(fs, c1s, strict=True)]
+    t1 = time.perf_counter()
+    res = simulate_batch(designs, duration, record_dt=0.1)
+    t2 = time.perf_counter()
+    assert np.all(res.status == -1)
+    return {"designs_s": t1 - t0, "total_s": t2 - t0, "batch_s": t2 - t1,
+            "speed_min": float(res.mean_speed_mps(5.0).min()),
+            "speed_max": float(res.mean_speed_mps(5.0).max())}
+
+
+def _mujoco_xml(design) -> str:
+    fish = design.fish
+    h = fish.head
+    nose = h.length_m - h.com_to_joint_m
+    parts = [
+        '<mujoco model="caranx-swimmer">',
+        '  <option timestep="0.001" density="1000" viscosity="0.0009" gravity="0 0 0" '
+        'integrator="implicitfast"/>',
+        "  <worldbody>",
+        '    <body name="head" pos="0 0 0">',
+        '      <joint name="x" type="slide" axis="1 0 0"/>',
+        '      <joint name="y" type="slide" axis="0 1 0"/>',
+        '      <joint name="psi" type="hinge" axis="0 0 1"/>',
+        f'      <geom type="ellipsoid" size="{h.length_m / 2} {h.width_m / 2} {h.depth_m / 2}" '
+        f'pos="{nose - h.length_m / 2} 0 0" mass="{h.mass_kg}" fluidshape="ellipsoid"/>',
+    ]
+    close = ["    </body>"]
+    pos = -h.com_to_joint_m
+    indent = "      "
+    for j, link in enumerate(fish.links, start=1):
+        l = link.length_m
+        depth = 0.5 * (link.depth_m + link.depth_aft)
+        parts.append(f'{indent}<body name="link{j}" pos="{pos} 0 0">')
+        parts.append(f'{indent}  <joint name="q{j}" type="hinge" axis="0 0 1"/>')
+        parts.append(
+            f'{indent}  <geom type="ellipsoid" size="{l / 2} {link.width_m / 2} {depth / 2}" '
+            f'pos="{-l / 2} 0 0" mass="{link.mass_kg}" fluidshape="ellipsoid"/>')
+        if j == fish.n_links:
+            fin = fish.caudal_fin
+            parts.append(
+                f'{indent}  <geom type="ellipsoid" size="{fin.chord_m / 2} 0.003 '
+                f'{fin.span_m / 2}" pos="{-l + fin.chord_m / 2} 0 0" mass="0.005" '
+                'fluidshape="ellipsoid"/>')
+        close.insert(0, f"{indent}</body>")
+        pos = -l
+        indent += "  "
+    parts += close
+    parts += ["  </worldbody>", "  <actuator>"]
+    for j in range(1, fish.n_links + 1):
+        # the sign: MuJoCo's hinge about +z in a frame whose x points backwards bends the
+        # tail to the right as caranx's positive joint angle does
+        parts.append(f'    <position joint="q{j}" kp="8" kv="0.08" ctrlrange="-1.0472 1.0472" '
+                     'forcerange="-0.92 0.92" forcelimited="true"/>')
+    parts += ["  </actuator>", "</mujoco>"]
+    return "\n".join(parts)
+
+
+def bench_mujoco(duration: float = 10.0, repeat: int = 5) -> dict[str, float] | None:
+    try:
+        import mujoco
+        from mujoco import rollout
+    except ImportError:
+        return None
+    from caranx.presets import get_preset
+    from caranx.table import joint_table
+
+    d = get_preset("paper")
+    model = mujoco.MjModel.from_xml_string(_mujoco_xml(d))
+    data = mujoco.MjData(model)
+    nstep = int(round(duration / model.opt.timestep))
+    t = np.arange(nstep) * model.opt.timestep
+    ctrl = joint_table(d).at(t)[0]  # (nstep, 4) rad
+    # caranx's joint angle is a rotation about +z of a frame with x backwards: the same as
+    # MuJoCo's hinge about the body z axis here (links hang along -x of the head)
+
+    def loop():
+        mujoco.mj_resetData(model, data)
+        for i in range(nstep):
+            data.ctrl[:] = ctrl[i]
+            mujoco.mj_step(model, data)
+
+    t_loop = _best(loop, repeat)
+    x_end = float(data.qpos[0])
+    mujoco.mj_resetData(model, data)
+    state0 = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(model, data, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    c = ctrl[None]
+
+    def roll():
+        rollout.rollout(model, data, state0[None], c)
+
+    roll()
+    t_roll = _best(roll, repeat)
+    return {"loop_s": t_loop, "rollout_s": t_roll, "x_end_m": x_end,
+            "version": mujoco.__version__}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="100 gaits instead of 1,000")
+    args = ap.parse_args()
+    n = 100 if args.quick else 1000
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}")
+    single = bench_single()
+    for mode, s in single.items():
+        print(f"caranx {mode:10s} 10 s at 1 ms (euler): {s * 1e3:7.2f} ms  = {10 / s:6.0f}x "
+              "real time")
+    b = bench_batch(n)
+    print(f"caranx batch {n} gaits x 10 s: {b['batch_s']:.2f} s simulation + "
+          f"{b['designs_s']:.2f} s set-up = {b['total_s']:.2f} s "
+          f"(speeds {b['speed_min']:.3f}-{b['speed_max']:.3f} m/s)")
+    mj = bench_mujoco()
+    if mj is None:
+        print("MuJoCo not installed: pip install 'caranx[bench]'")
+        return
+    print(f"MuJoCo {mj['version']} 5-body swimmer 10 s at 1 ms: mj_step loop "
+          f"{mj['loop_s'] * 1e3:.1f} ms ({10 / mj['loop_s']:.0f}x real time), rollout "
+          f"{mj['rollout_s'] * 1e3:.1f} ms ({10 / mj['rollout_s']:.0f}x); swam to "
+          f"x = {mj['x_end_m']:.3f} m")
+    for mode, s in single.items():
+        print(f"ratio MuJoCo / caranx ({mode}): loop {mj['loop_s'] / s:.2f}, rollout "
+              f"{mj['rollout_s'] / s:.2f}")
+
+
+if __name__ == "__main__":
+    main()
