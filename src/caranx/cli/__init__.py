@@ -15,7 +15,7 @@ __all__ = ["main"]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
-    import click
+    click = _click_namespace()
 
     from caranx.cli._app import build_command
     from caranx.errors import ParameterError, SimulationError
@@ -51,6 +51,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         _err("interrupted")
         return 130
     return int(rv) if isinstance(rv, int) else 0
+
+
+def _click_namespace():  # type: ignore[no-untyped-def]
+    """Click's exception classes: from ``click`` or, for Typer >= 0.26, its vendored copy."""
+    try:
+        import click
+
+        return click
+    except ImportError:
+        from types import SimpleNamespace
+
+        from typer import exceptions as te
+        from typer._click import exceptions as ce
+
+        return SimpleNamespace(
+            exceptions=SimpleNamespace(Exit=te.Exit, Abort=te.Abort),
+            UsageError=ce.UsageError,
+            ClickException=ce.ClickException,
+        )
 
 
 def _err(message: str) -> None:

@@ -1,0 +1,338 @@
+"""A hobby position servo in the loop: pulse quantisation, latched command, its own position
+loop, dead band, and the motor's torque-speed envelope.
+
+What the model does for each joint (MODEL.md §6 "a servo model belongs in the loop"):
+
+1. **Command frame** at ``command_rate_hz`` (default ``Servo.update_rate_hz``, 50 Hz): the
+   commanded angle is turned into a pulse width with :meth:`caranx.design.Servo.pulse_us`
+   (clipped to the servo's pulse range), rounded to ``pulse_resolution_us``, turned back into
+   the angle the servo will actually go to, and clipped to its angle range. The angle is
+   latched until the next frame.
+2. **Position loop** at ``loop_rate_hz``: error ``e = latched - q``; inside the dead band
+   (``|e| <= Servo.deadband_rad``) the motor is off (duty 0), outside it the drive duty is
+   ``V = clip((kp e - kd qd) / tau_s, -1, 1)``, held until the next loop tick.
+3. **DC motor** (continuous, every call): with stall torque ``tau_s = Servo.torque_limit_nm``
+   and no-load speed ``w0 = Servo.speed_limit_rad_s`` the joint gets
+   ``tau = clip(tau_s V - (tau_s / w0) qd, -tau_s, tau_s)``: the back-EMF term is both the
+   speed limit and the motor's own damping. A torque-commanding controller sees the same
+   motor through :func:`torque_envelope` (``tau`` clipped to
+   ``[max(-tau_s, -tau_s (1 + qd/w0)), min(tau_s, tau_s (1 - qd/w0))]``, i.e. any duty in
+   [-1, 1]); the tracking simulation applies it to every controller's output.
+
+Kernel API (for compiled loops)
+-------------------------------
+``servo_params_array(servos, loop) -> params``, float64 array (N, 14), columns
+``kp, kd, deadband, pulse_center, pulse_gain (= direction * us_per_rad), pulse_min,
+pulse_max, pulse_resolution, angle_min, angle_max, command_period, loop_period, tau_stall,
+w0``; ``servo_new_state(N) -> state``, float64 array (N, 4), columns ``next_command_t,
+latched_angle, next_loop_t, held_duty`` (a reset state has ``next_* = -inf``);
+``servo_kernel(state, params, t, q, qd, cmd, out)`` (numba ``@njit``) advances the servo to
+time ``t`` (s) with joint angles ``q``, rates ``qd`` and commanded angles ``cmd`` (each
+(N,)), writing torques (N m) into ``out``; ``envelope_kernel(tau, qd, params, out)`` clips
+torques to the motor envelope. Both equal :class:`ServoModel` / :func:`torque_envelope`
+(a test holds them equal). Pass ``servo_kernel.compiled`` into another ``@njit`` function.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from caranx import _validate as v
+from caranx.control.base import Controller, register_controller
+from caranx.control.pid import _LazyKernel
+from caranx.design import Servo
+from caranx.errors import ParameterError
+
+__all__ = [
+    "ServoLoop",
+    "ServoModel",
+    "envelope_kernel",
+    "servo_kernel",
+    "servo_new_state",
+    "servo_params_array",
+    "torque_envelope",
+]
+
+
+@dataclass(frozen=True)
+class ServoLoop:
+    """The servo's internal loop (not on a datasheet; assumed, overridable).
+
+    Attributes
+    ----------
+    kp_nm_rad : float or None
+        Position gain (N m/rad); ``None``: the stall torque at an error of
+        ``saturation_error_rad``.
+    kd_nms_rad : float or None
+        Extra rate gain (N m s/rad) on top of the motor's back-EMF damping; ``None``: 0.
+    saturation_error_rad : float
+        Error at which the default ``kp`` reaches the stall torque (rad), default 5 deg.
+    command_rate_hz : float or None
+        Pulse frame rate (Hz); ``None``: ``Servo.update_rate_hz``.
+    loop_rate_hz : float or None
+        Position-loop rate (Hz); ``None``: ``Servo.update_rate_hz``.
+    pulse_resolution_us : float
+        Pulse-width quantum (us); 0 means no quantisation.
+    """
+
+    kp_nm_rad: float | None = None
+    kd_nms_rad: float | None = None
+    saturation_error_rad: float = math.radians(5.0)
+    command_rate_hz: float | None = None
+    loop_rate_hz: float | None = None
+    pulse_resolution_us: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.kp_nm_rad is not None:
+            v.positive("servo_loop.kp_nm_rad", self.kp_nm_rad, "N m/rad")
+        if self.kd_nms_rad is not None:
+            v.non_negative("servo_loop.kd_nms_rad", self.kd_nms_rad, "N m s/rad")
+        v.positive("servo_loop.saturation_error_rad", self.saturation_error_rad, "rad")
+        for name in ("command_rate_hz", "loop_rate_hz"):
+            if getattr(self, name) is not None:
+                v.positive(f"servo_loop.{name}", getattr(self, name), "Hz")
+        v.non_negative("servo_loop.pulse_resolution_us", self.pulse_resolution_us, "us")
+
+
+def servo_params_array(servos: Sequence[Servo], loop: ServoLoop | None = None) -> np.ndarray:
+    """Pack the servos and their loop into the kernel's float64 array (N, 14)."""
+    loop = loop or ServoLoop()
+    servos = tuple(servos)
+    if not servos:
+        raise ParameterError("servos must hold at least one servo, got none")
+    p = np.empty((len(servos), 14))
+    for j, s in enumerate(servos):
+        kp = (
+            s.torque_limit_nm / loop.saturation_error_rad
+            if loop.kp_nm_rad is None
+            else loop.kp_nm_rad
+        )
+        kd = 0.0 if loop.kd_nms_rad is None else loop.kd_nms_rad
+        cmd_rate = s.update_rate_hz if loop.command_rate_hz is None else loop.command_rate_hz
+        loop_rate = s.update_rate_hz if loop.loop_rate_hz is None else loop.loop_rate_hz
+        p[j] = (
+            kp,
+            kd,
+            s.deadband_rad,
+            s.pulse_center_us,
+            s.direction * s.pulse_us_per_rad,
+            s.pulse_min_us,
+            s.pulse_max_us,
+            loop.pulse_resolution_us,
+            s.angle_min_rad,
+            s.angle_max_rad,
+            1.0 / cmd_rate,
+            1.0 / loop_rate,
+            s.torque_limit_nm,
+            s.speed_limit_rad_s,
+        )
+    return p
+
+
+def servo_new_state(n_joints: int) -> np.ndarray:
+    """Reset servo memory, float64 array (N, 4): next_command_t, latched, next_loop_t, held."""
+    st = np.zeros((v.integer("n_joints", n_joints, minimum=1), 4))
+    st[:, 0] = -np.inf
+    st[:, 2] = -np.inf
+    return st
+
+
+def _envelope_py(tau: np.ndarray, qd: np.ndarray, params: np.ndarray, out: np.ndarray) -> None:
+    for j in range(tau.shape[0]):
+        ts = params[j, 12]
+        w0 = params[j, 13]
+        r = qd[j] / w0
+        hi = min(ts, ts * (1.0 - r))
+        lo = max(-ts, -ts * (1.0 + r))
+        out[j] = min(max(tau[j], lo), hi)
+
+
+def _servo_py(
+    state: np.ndarray,
+    params: np.ndarray,
+    t: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    cmd: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    eps = 1e-9
+    for j in range(q.shape[0]):
+        if t + eps >= state[j, 0]:
+            pulse = params[j, 3] + params[j, 4] * cmd[j]
+            pulse = min(max(pulse, params[j, 5]), params[j, 6])
+            res = params[j, 7]
+            if res > 0.0:
+                pulse = math.floor(pulse / res + 0.5) * res
+            ang = (pulse - params[j, 3]) / params[j, 4]
+            state[j, 1] = min(max(ang, params[j, 8]), params[j, 9])
+            per = params[j, 10]
+            if state[j, 0] == -np.inf:
+                state[j, 0] = t + per
+            else:
+                while state[j, 0] <= t + eps:
+                    state[j, 0] += per
+        if t + eps >= state[j, 2]:
+            e = state[j, 1] - q[j]
+            if abs(e) <= params[j, 2]:
+                state[j, 3] = 0.0
+            else:
+                duty = (params[j, 0] * e - params[j, 1] * qd[j]) / params[j, 12]
+                state[j, 3] = min(max(duty, -1.0), 1.0)
+            per = params[j, 11]
+            if state[j, 2] == -np.inf:
+                state[j, 2] = t + per
+            else:
+                while state[j, 2] <= t + eps:
+                    state[j, 2] += per
+        ts = params[j, 12]
+        tau = ts * state[j, 3] - ts * qd[j] / params[j, 13]
+        out[j] = min(max(tau, -ts), ts)
+
+
+def _njit(fn: Any) -> _LazyKernel:
+    def build() -> Any:
+        from numba import njit
+
+        return njit(cache=True, nogil=True)(fn)
+
+    return _LazyKernel(build)
+
+
+#: ``servo_kernel(state, params, t, q, qd, cmd, out)``: numba servo tick (module docstring).
+servo_kernel = _njit(_servo_py)
+#: ``envelope_kernel(tau, qd, params, out)``: numba torque-speed envelope.
+envelope_kernel = _njit(_envelope_py)
+
+
+def torque_envelope(tau: Any, qd: Any, servos: Sequence[Servo]) -> np.ndarray:
+    """Clip joint torques to each servo motor's torque-speed envelope.
+
+    Parameters
+    ----------
+    tau : array_like, shape (N,), N m
+    qd : array_like, shape (N,), rad/s
+    servos : sequence of Servo, length N
+
+    Returns
+    -------
+    ndarray, shape (N,), N m
+    """
+    tau = np.asarray(tau, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    ts = np.array([s.torque_limit_nm for s in servos])
+    w0 = np.array([s.speed_limit_rad_s for s in servos])
+    hi = np.minimum(ts, ts * (1.0 - qd / w0))
+    lo = np.maximum(-ts, -ts * (1.0 + qd / w0))
+    return np.clip(tau, lo, hi)
+
+
+class ServoModel(Controller):
+    """The servos as a controller: ``ref[:N]`` is the commanded angle, the output is torque.
+
+    Parameters
+    ----------
+    servos : sequence of Servo, length N
+    loop : ServoLoop, optional
+    dt : float
+        How often :meth:`update` is called (s); the servo's own rates are independent of it
+        (it latches and updates whenever a frame or loop tick is due).
+    """
+
+    kind = "servo"
+
+    def __init__(
+        self, servos: Sequence[Servo], loop: ServoLoop | None = None, *, dt: float = 1e-3
+    ) -> None:
+        servos = tuple(servos)
+        super().__init__(len(servos), dt)
+        self.servos = servos
+        self.loop = loop or ServoLoop()
+        self.params = servo_params_array(servos, self.loop)
+        self.reset()
+
+    def reset(self) -> None:
+        n = self.n_joints
+        self.next_command_t = np.full(n, -np.inf)
+        self.latched_rad = np.zeros(n)
+        self.next_loop_t = np.full(n, -np.inf)
+        self.held_duty = np.zeros(n)
+
+    def command_angle(self, cmd: Any) -> np.ndarray:
+        """The angle (rad) each servo goes to for commanded angles ``cmd`` (quantised, clipped)."""
+        p = np.array(
+            [s.pulse_us(c) for s, c in zip(self.servos, np.asarray(cmd, float), strict=True)]
+        )
+        res = self.loop.pulse_resolution_us
+        if res > 0:
+            p = np.floor(p / res + 0.5) * res
+        ang = np.array([float(s.angle_rad(pi)) for s, pi in zip(self.servos, p, strict=True)])
+        lo = np.array([s.angle_min_rad for s in self.servos])
+        hi = np.array([s.angle_max_rad for s in self.servos])
+        return np.clip(ang, lo, hi)
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, cmd: np.ndarray) -> np.ndarray:
+        """Advance to time ``t`` and return the motor torques (N,), N m."""
+        eps = 1e-9
+        p = self.params
+        due = t + eps >= self.next_command_t
+        if np.any(due):
+            self.latched_rad = np.where(due, self.command_angle(cmd), self.latched_rad)
+            self.next_command_t = np.where(
+                due, _advance(self.next_command_t, p[:, 10], t), self.next_command_t
+            )
+        due = t + eps >= self.next_loop_t
+        if np.any(due):
+            e = self.latched_rad - q
+            duty = np.clip((p[:, 0] * e - p[:, 1] * qd) / p[:, 12], -1.0, 1.0)
+            duty = np.where(np.abs(e) <= p[:, 2], 0.0, duty)
+            self.held_duty = np.where(due, duty, self.held_duty)
+            self.next_loop_t = np.where(
+                due, _advance(self.next_loop_t, p[:, 11], t), self.next_loop_t
+            )
+        ts, w0 = p[:, 12], p[:, 13]
+        return np.clip(ts * self.held_duty - ts * qd / w0, -ts, ts)
+
+    def update(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        x, ref = self._check(x, ref)
+        n = self.n_joints
+        return self.torque(t, x[:n], x[n : 2 * n], ref[:n])
+
+    def kernel_state(self) -> np.ndarray:
+        """The memory in the kernel layout (N, 4)."""
+        return np.column_stack(
+            [self.next_command_t, self.latched_rad, self.next_loop_t, self.held_duty]
+        )
+
+    def describe(self) -> dict[str, Any]:
+        p = self.params
+        return {
+            "kind": self.kind,
+            "kp_nm_rad": p[:, 0].tolist(),
+            "kd_nms_rad": p[:, 1].tolist(),
+            "command_rate_hz": (1.0 / p[:, 10]).tolist(),
+            "loop_rate_hz": (1.0 / p[:, 11]).tolist(),
+            "loop": {k: val for k, val in asdict(self.loop).items() if val is not None},
+        }
+
+
+def _advance(next_t: np.ndarray, period: np.ndarray, t: float) -> np.ndarray:
+    """The next tick time after ``t``: ``t + period`` after a reset, else whole periods on."""
+    eps = 1e-9
+    out = np.where(np.isneginf(next_t), t + period, next_t)
+    while np.any(out <= t + eps):
+        out = np.where(out <= t + eps, out + period, out)
+    return out
+
+
+@register_controller("servo")
+def make_servo(
+    design: Any, model: Any = None, *, dt: float = 1e-3, loop: ServoLoop | None = None
+) -> ServoModel:
+    """Factory of the ``"servo"`` controller: the design's hobby servos play the reference."""
+    return ServoModel(design.fish.servos, loop, dt=dt)
