@@ -222,3 +222,48 @@ def test_adaptive_reference_agrees_with_fixed_steps(paper):
     r = simulate_swim(paper, 1.0, method="rk4", dt=5e-4, record_dt=0.05)
     assert np.allclose(a.q, r.q, atol=1e-8)
     assert np.allclose(a.joint_torque, r.joint_torque, atol=1e-6)
+
+
+def test_actuated_hobby_servo_equals_issue3_servo_model_on_the_reference(paper):
+    """Actuated mode with the hobby servo: the kernel equals a plain loop of issue 3's
+    ServoModel class (ticked at each step) over the reference equations (RK4)."""
+    from caranx.control.servo import ServoModel
+    from caranx.swim.simulate import SwimSimulator
+
+    dt, steps = 2e-4, 400
+    sim = SwimSimulator(paper, mode="actuated", servo="hobby", method="rk4", dt=dt,
+                        record_dt=dt * 40)
+    x = sim.x
+    sim.advance(dt * steps)
+    res = sim.result()
+    p, shape, ramp = sim.params, sim.shape, sim._ramp
+    servo = ServoModel(paper.fish.servos, dt=dt)
+    ts = np.array([s.torque_limit_nm for s in paper.fish.servos])
+    w0 = np.array([s.speed_limit_rad_s for s in paper.fish.servos])
+    free = np.ones(7, dtype=bool)
+
+    def f(xx, duty):
+        q, qd = xx[:7], xx[7:]
+        tau = np.zeros(7)
+        tau[3:] = np.clip(ts * duty - ts * qd[3:] / w0, -ts, ts)
+        qdd, _ = model.solve_accelerations(p, q, qd, np.zeros(7), free, tau)
+        return np.concatenate([qd, qdd])
+
+    out = [x.copy()]
+    for k in range(steps):
+        t = k * dt
+        qr, qdr, qddr = np.zeros(7), np.zeros(7), np.zeros(7)
+        K.gait_eval(t, ramp.pack(), shape.cr, shape.ci, 4, qr, qdr, qddr)
+        servo.torque(t, x[3:7], x[10:], qr[3:])
+        duty = servo.held_duty.copy()
+        k1 = f(x, duty)
+        k2 = f(x + dt / 2 * k1, duty)
+        k3 = f(x + dt / 2 * k2, duty)
+        k4 = f(x + dt * k3, duty)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if (k + 1) % 40 == 0:
+            out.append(x.copy())
+    out = np.array(out)
+    assert np.allclose(out[:, :7], res.q, atol=1e-10)
+    assert np.allclose(out[:, 7:], res.qd, atol=1e-8)
+    assert np.max(np.abs(res.joint_torque)) > 0.05  # the servos did work

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from caranx.control.servo import servo_kernel as _servo_lazy
 from caranx.swim._kernel_layout import (
     G_A0,
     G_A1,
@@ -56,6 +57,9 @@ from caranx.swim.params import (
     XAFT,
     XFORE,
 )
+
+#: issue 3's hobby-servo tick (50 Hz latched command, position loop, torque-speed envelope)
+_servo_tick = _servo_lazy.compiled
 
 # Re-association and contraction only: no "no-NaN" assumption, so divergence checks survive.
 _FAST = {"contract", "reassoc", "arcp"}
@@ -413,14 +417,18 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
 @njit(cache=True)
 def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
            ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied, mdiag, hdt,
-           full):
+           full, smodel, sparams, sstate):
     """State derivative dx of x = [q, qd]. In prescribed mode the joint entries of x are
     overwritten by the gait first. Returns nothing; ``qdd``/``applied`` hold the solve.
 
     ``hdt > 0`` makes the servo loop linearly implicit for a semi-implicit Euler step of
     that size: an unsaturated servo's torque is evaluated at the end of the step,
     ``tau(t + h) = tau - kp h qd - (kp h^2 + kd h) qdd``, which keeps the stiff servo loop on
-    a caudal fin's small effective inertia stable at a 1 ms step."""
+    a caudal fin's small effective inertia stable at a 1 ms step.
+
+    ``smodel`` 0: the PD servo of ``servo``; 1: issue 3's hobby servo, whose duty was latched
+    by :func:`caranx.control.servo.servo_kernel` at the step's start (``sstate[:, 3]``):
+    ``tau = clip(ts duty - ts qd / w0, -ts, ts)`` with its back-EMF damping implicit."""
     n = x.shape[0] // 2
     N = n - 3
     gait_eval(t, g, cr, ci, N, qref, qdref, qddref)
@@ -435,6 +443,17 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
             q[j] = qref[j]
             qd[j] = qdref[j]
             qdd[j] = qddref[j]
+    elif smodel == 1:
+        for j in range(N):
+            ts = sparams[j, 12]
+            c = ts / sparams[j, 13]
+            u = ts * sstate[j, 3] - c * qd[3 + j]
+            if -ts < u < ts:
+                tau[3 + j] = u
+                if hdt > 0.0:
+                    mdiag[3 + j] = c * hdt
+            else:
+                tau[3 + j] = min(max(u, -ts), ts)
     else:
         for j in range(N):
             lo = servo[j, 3]
@@ -464,10 +483,14 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
 @njit(cache=True)
 def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, ci, servo,
         bodies, segs, sc, ext_body, ext_loc, ext_force, max_abs,
-        rec_t, rec_x, rec_qdd, rec_applied, rec_tau):
+        rec_t, rec_x, rec_qdd, rec_applied, rec_tau, smodel, sparams, sstate):
     """Advance ``x`` in place by ``nsteps`` fixed steps from global step ``step0`` (time
     ``step0 dt``); record at the global steps that are multiples of ``rec_every`` (the
-    chunk's first state only when ``skip_first`` is 0). Returns the status code."""
+    chunk's first state only when ``skip_first`` is 0). Returns the status code.
+
+    With the hobby servo (``smodel == 1``) the servo is ticked once at the start of every
+    step with the gait's angle as its command; ``sstate`` (N, 4) is its memory, updated in
+    place."""
     n = x.shape[0] // 2
     work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
             np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
@@ -484,6 +507,7 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     applied = np.zeros(n)
     tau = np.zeros(n)
     mdiag = np.zeros(n)
+    sout = np.zeros(n - 3)
     irec = 0
     t = step0 * dt
     for step in range(nsteps + 1):
@@ -491,7 +515,8 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
                 and not (step == 0 and skip_first != 0)):
             _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, True)
+                   mdiag, 0.0, True,
+                   smodel, sparams, sstate)
             rec_t[irec] = t
             for i in range(2 * n):
                 rec_x[irec, i] = x[i]
@@ -502,10 +527,14 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
             irec += 1
         if step == nsteps:
             break
+        if mode == 1 and smodel == 1:
+            gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+            _servo_tick(sstate, sparams, t, x[3:n], x[n + 3 :], qref[3:], sout)
         if method == 0:
             _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, dt, False)
+                   mdiag, dt, False,
+                   smodel, sparams, sstate)
             for i in range(n):
                 x[n + i] += dt * k1[n + i]
                 x[i] += dt * x[n + i]
@@ -514,12 +543,14 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
                 xs[i] = x[i]
             _deriv(t, xs, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + dt * k1[i]
             _deriv(t + dt, xs, k2, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 x[i] += 0.5 * dt * (k1[i] + k2[i])
         else:
@@ -527,22 +558,26 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
                 xs[i] = x[i]
             _deriv(t, xs, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + 0.5 * dt * k1[i]
             _deriv(t + 0.5 * dt, xs, k2, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + 0.5 * dt * k2[i]
             _deriv(t + 0.5 * dt, xs, k3, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + dt * k3[i]
             _deriv(t + dt, xs, k4, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         t = (step0 + step + 1) * dt
@@ -562,7 +597,7 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
 
 @njit(cache=True)
 def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, ext_loc,
-               ext_force):
+               ext_force, smodel, sparams, sstate):
     """One state derivative (for the adaptive integrator and the tests)."""
     n = x.shape[0] // 2
     work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
@@ -579,7 +614,8 @@ def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, e
     tau = np.zeros(n)
     mdiag = np.zeros(n)
     _deriv(t, xs, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc, ext_body, ext_loc,
-           ext_force, work, qref, qdref, qddref, qdd, applied, mdiag, 0.0, True)
+           ext_force, work, qref, qdref, qddref, qdd, applied, mdiag, 0.0, True, smodel,
+           sparams, sstate)
     out[0] = qdd
     out[1] = applied
     out[2] = tau
@@ -589,7 +625,7 @@ def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, e
 
 @njit(cache=True, parallel=True)
 def run_batch(X0, dt, nsteps, rec_every, mode, method, free, G, CR, CI, servo,
-              bodies, segs, sc, max_abs, rec_t, rec_x, status):
+              bodies, segs, sc, max_abs, rec_t, rec_x, status, smodel, sparams, sstate0):
     """Run one simulation per gait ``X0[i], G[i], CR[i], CI[i]`` in parallel (prange)."""
     ng = G.shape[0]
     n = X0.shape[1] // 2
@@ -602,6 +638,7 @@ def run_batch(X0, dt, nsteps, rec_every, mode, method, free, G, CR, CI, servo,
         rq = np.zeros((nrec, n))
         ra = np.zeros((nrec, n))
         rt = np.zeros((nrec, n))
+        sst = sstate0.copy()
         status[i] = run(x, 0, dt, nsteps, rec_every, 0, mode, method, free, G[i], CR[i], CI[i],
                         servo, bodies, segs, sc, eb, el, ef, max_abs, rec_t[i], rec_x[i],
-                        rq, ra, rt)
+                        rq, ra, rt, smodel, sparams, sst)

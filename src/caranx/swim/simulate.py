@@ -28,9 +28,13 @@ Stepping API (for the pool and anything that drives a fish at run time)
   and the state if the run blows up; it never leaves NaN in the state.
 
 Modes: ``"prescribed"`` (joints follow the gait exactly; the head's 3 coordinates are
-integrated; joint torques come out) and ``"actuated"`` (each joint is driven by its servo: a
-PD position loop on the gait reference with the servo's torque limit, its linear torque-speed
-curve and its angle range; all 3 + N coordinates are integrated).
+integrated; joint torques come out) and ``"actuated"`` (each joint is driven by its servo and
+all 3 + N coordinates are integrated). Servo models in actuated mode (``servo``):
+``"hobby"`` (default) is issue 3's hobby servo (:mod:`caranx.control.servo`: the gait angle
+sent as a pulse at the servo's frame rate, quantised and latched, its own position loop with
+dead band, and the DC motor's stall torque and back-EMF speed limit), ticked once per step;
+``"pd"`` is a continuous PD loop (``servo_kp``, ``servo_kd``) on the gait reference with the
+same torque-speed envelope and angle range.
 
 Fixed-step integrators (``method``): ``"euler"`` (semi-implicit, one evaluation per step; the
 default for controller-in-the-loop runs), ``"heun"`` (RK2) and ``"rk4"``; ``"adaptive"`` runs
@@ -64,6 +68,7 @@ __all__ = [
 ]
 
 MODES = ("prescribed", "actuated")
+SERVO_MODELS = ("hobby", "pd")
 METHODS = {"euler": 0, "heun": 1, "rk4": 2}
 HEAD_COORDS = ("x", "y", "psi")
 
@@ -93,8 +98,10 @@ class SwimOptions:
     hold : tuple of str
         Head coordinates held at their initial velocity (``"x"``, ``"y"``, ``"psi"``): e.g.
         ``("y", "psi")`` holds sway and yaw; ``("x", "y", "psi")`` tows the fish.
+    servo : {"hobby", "pd"}
+        Servo model in actuated mode (see the module docstring).
     servo_kp, servo_kd : float
-        PD gains of the servo position loop in actuated mode (N m/rad, N m s/rad).
+        Gains of the ``"pd"`` servo (N m/rad, N m s/rad).
     rho : float or None
         Water density override (kg/m^3).
     max_abs : float
@@ -113,6 +120,7 @@ class SwimOptions:
     source: str = "table"
     ramp_s: float = 0.5
     hold: tuple[str, ...] = ()
+    servo: str = "hobby"
     servo_kp: float = 8.0
     servo_kd: float = 0.08
     rho: float | None = None
@@ -135,6 +143,11 @@ class SwimOptions:
         for h in self.hold:
             v.choice("hold", h, HEAD_COORDS)
         object.__setattr__(self, "hold", tuple(self.hold))
+        v.choice("servo", self.servo, SERVO_MODELS)
+        if self.method == "adaptive" and self.mode == "actuated" and self.servo == "hobby":
+            raise v.ParameterError(
+                "method 'adaptive' cannot run the hobby servo (a sampled controller); use "
+                "servo='pd' or a fixed-step method")
         v.positive("servo_kp", self.servo_kp, "N m/rad")
         v.non_negative("servo_kd", self.servo_kd, "N m s/rad")
         v.positive("max_abs", self.max_abs)
@@ -181,6 +194,15 @@ def _servo_table(design: Design, opts: SwimOptions) -> np.ndarray:
         rows.append((opts.servo_kp, opts.servo_kd, s.torque_limit_nm, s.angle_min_rad,
                      s.angle_max_rad, s.speed_limit_rad_s))
     return np.array(rows, dtype=float)
+
+
+def _hobby_servo(design: Design, opts: SwimOptions) -> tuple[int, np.ndarray, np.ndarray]:
+    """Kernel arrays of issue 3's servo model (parameters and a reset memory)."""
+    from caranx.control.servo import servo_new_state, servo_params_array
+
+    smodel = 1 if (opts.mode == "actuated" and opts.servo == "hobby") else 0
+    return (smodel, servo_params_array(design.fish.servos),
+            servo_new_state(design.fish.n_links))
 
 
 def _free_mask(n_links: int, opts: SwimOptions) -> np.ndarray:
@@ -234,6 +256,7 @@ class SwimSimulator:
         self._command = GaitCommand(self.shape.f_hz, 1.0, tuple(self.shape.bias_rad))
         self._ramp = GaitRamp.start(self.shape, self._command, opts.ramp_s)
         self._servo = _servo_table(design, opts)
+        self._smodel, self._sparams, self._sstate = _hobby_servo(design, opts)
         self._free = _free_mask(design.fish.n_links, opts)
         n = self.params.n_dof
         self._t = 0.0
@@ -314,16 +337,19 @@ class SwimSimulator:
         rec_app = np.zeros((nrec, n))
         rec_tau = np.zeros((nrec, n))
         x = self._x.copy()
+        sstate = self._sstate.copy()
         status = self._K.run(
             x, step0, opts.dt, nsteps, every, skip, 0 if opts.mode == "prescribed" else 1,
             METHODS[opts.method], self._free, self._ramp.pack(), self.shape.cr, self.shape.ci,
             self._servo, self.params.bodies, self.params.segments, self.params.scalars,
             *self._ext, opts.max_abs, rec_t, rec_x, rec_qdd, rec_app, rec_tau,
+            self._smodel, self._sparams, sstate,
         )
         if status >= 0:
             t_bad = self._t + (status + 1) * opts.dt
             raise DivergenceError("free swimmer diverged", t=t_bad, state=x)
         self._chunks.append((rec_t, rec_x, rec_qdd, rec_app, rec_tau))
+        self._sstate = sstate
         self._step += nsteps
         self._t = self._step * opts.dt
         self._x = x
@@ -478,7 +504,8 @@ def _simulate_adaptive(design, duration, opts, x0, initial_velocity) -> SwimResu
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
         dx, _ = K.derivative(t, x, mode, sim._free, g, sim.shape.cr, sim.shape.ci, sim._servo,
-                             sim.params.bodies, sim.params.segments, sim.params.scalars, *noe)
+                             sim.params.bodies, sim.params.segments, sim.params.scalars, *noe,
+                             0, sim._sparams, sim._sstate)
         return dx
 
     n_out = round(duration / opts.record_dt)
@@ -491,8 +518,8 @@ def _simulate_adaptive(design, duration, opts, x0, initial_velocity) -> SwimResu
     tau = np.zeros((t.size, n))
     for i in range(t.size):
         _dx, out = K.derivative(t[i], x[i], mode, sim._free, g, sim.shape.cr, sim.shape.ci,
-                               sim._servo, sim.params.bodies, sim.params.segments,
-                               sim.params.scalars, *noe)
+                                sim._servo, sim.params.bodies, sim.params.segments,
+                                sim.params.scalars, *noe, 0, sim._sparams, sim._sstate)
         if mode == 0:
             q, qd, _ = _gait_reference(sim, float(t[i]))
             x[i, 3:n] = q
@@ -573,6 +600,7 @@ def simulate_batch(
     K.run_batch(X0, opts.dt, nsteps, every, 0 if opts.mode == "prescribed" else 1,
                 METHODS[opts.method], proto._free, G, CR, CI, proto._servo,
                 proto.params.bodies, proto.params.segments, proto.params.scalars,
-                opts.max_abs, rec_t, rec_x, status)
+                opts.max_abs, rec_t, rec_x, status, proto._smodel, proto._sparams,
+                proto._sstate)
     head = rec_x[:, :, [0, 1, 2, n, n + 1, n + 2]]
     return BatchResult(rec_t[0], head, status)
