@@ -416,7 +416,7 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
 
 @njit(cache=True)
 def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-           ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied, mdiag, hdt,
+           ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied, mdiag, hdt,
            full, smodel, sparams, sstate):
     """State derivative dx of x = [q, qd]. In prescribed mode the joint entries of x are
     overwritten by the gait first. Returns nothing; ``qdd``/``applied`` hold the solve.
@@ -431,7 +431,9 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
     ``tau = clip(ts duty - ts qd / w0, -ts, ts)`` with its back-EMF damping implicit."""
     n = x.shape[0] // 2
     N = n - 3
-    gait_eval(t, g, cr, ci, N, qref, qdref, qddref)
+    if tref[0] != t:  # the reference is cached for the last time it was evaluated at
+        gait_eval(t, g, cr, ci, N, qref, qdref, qddref)
+        tref[0] = t
     q = x[:n]
     qd = x[n:]
     for i in range(n):
@@ -508,13 +510,14 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     tau = np.zeros(n)
     mdiag = np.zeros(n)
     sout = np.zeros(n - 3)
+    tref = np.full(1, np.nan)
     irec = 0
     t = step0 * dt
     for step in range(nsteps + 1):
         if ((step0 + step) % rec_every == 0 and irec < rec_t.shape[0]
                 and not (step == 0 and skip_first != 0)):
             _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
                    mdiag, 0.0, True,
                    smodel, sparams, sstate)
             rec_t[irec] = t
@@ -528,11 +531,13 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
         if step == nsteps:
             break
         if mode == 1 and smodel == 1:
-            gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+            if tref[0] != t:
+                gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+                tref[0] = t
             _servo_tick(sstate, sparams, t, x[3:n], x[n + 3 :], qref[3:], sout)
         if method == 0:
             _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
                    mdiag, dt, False,
                    smodel, sparams, sstate)
             for i in range(n):
@@ -542,13 +547,13 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
             for i in range(2 * n):
                 xs[i] = x[i]
             _deriv(t, xs, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
                    mdiag, 0.0, False,
                    smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + dt * k1[i]
             _deriv(t + dt, xs, k2, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
                    mdiag, 0.0, False,
                    smodel, sparams, sstate)
             for i in range(2 * n):
@@ -557,32 +562,35 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
             for i in range(2 * n):
                 xs[i] = x[i]
             _deriv(t, xs, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
                    mdiag, 0.0, False,
                    smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + 0.5 * dt * k1[i]
             _deriv(t + 0.5 * dt, xs, k2, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
                    mdiag, 0.0, False,
                    smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + 0.5 * dt * k2[i]
             _deriv(t + 0.5 * dt, xs, k3, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
                    mdiag, 0.0, False,
                    smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + dt * k3[i]
             _deriv(t + dt, xs, k4, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
                    mdiag, 0.0, False,
                    smodel, sparams, sstate)
             for i in range(2 * n):
                 x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         t = (step0 + step + 1) * dt
-        if mode == 0:  # joints sit exactly on the gait at the step's end
+        if mode == 0 and (method != 0 or step == nsteps - 1):
+            # joints sit exactly on the gait at the step's end (the Euler step writes them
+            # at the start of the next step anyway)
             gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+            tref[0] = t
             for j in range(3, n):
                 x[j] = qref[j]
                 x[n + j] = qdref[j]
@@ -613,8 +621,9 @@ def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, e
     applied = np.zeros(n)
     tau = np.zeros(n)
     mdiag = np.zeros(n)
+    tref = np.full(1, np.nan)
     _deriv(t, xs, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc, ext_body, ext_loc,
-           ext_force, work, qref, qdref, qddref, qdd, applied, mdiag, 0.0, True, smodel,
+           ext_force, work, qref, qdref, qddref, tref, qdd, applied, mdiag, 0.0, True, smodel,
            sparams, sstate)
     out[0] = qdd
     out[1] = applied
