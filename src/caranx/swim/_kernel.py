@@ -151,6 +151,7 @@ def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
         x1 = segs[k, 2]
         h0 = segs[k, 3]
         h1 = segs[k, 4]
+        slope = (h1 - h0) / (x1 - x0)
         xr = x1
         split = False
         if omg != 0.0:
@@ -169,7 +170,7 @@ def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
             half = 0.5 * (c - a)
             for gi in range(3):
                 xi = a + (_GX[gi] + 1.0) * half
-                hh = h0 + (h1 - h0) * (xi - x0) / (x1 - x0)
+                hh = h0 + slope * (xi - x0)
                 w = wc + omg * xi
                 f = -0.5 * rho * cd * hh * abs(w) * w
                 F += half * _GW[gi] * f
@@ -414,7 +415,7 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
         qdd[3 + j] += bdd
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
            ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied, mdiag, hdt,
            full, smodel, sparams, sstate):
@@ -531,10 +532,15 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
         if step == nsteps:
             break
         if mode == 1 and smodel == 1:
-            if tref[0] != t:
-                gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
-                tref[0] = t
-            _servo_tick(sstate, sparams, t, x[3:n], x[n + 3 :], qref[3:], sout)
+            due = False  # the tick changes the servo's memory only when a frame or loop is due
+            for j in range(n - 3):
+                if t + 1e-9 >= sstate[j, 0] or t + 1e-9 >= sstate[j, 2]:
+                    due = True
+            if due:
+                if tref[0] != t:
+                    gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+                    tref[0] = t
+                _servo_tick(sstate, sparams, t, x[3:n], x[n + 3 :], qref[3:], sout)
         if method == 0:
             _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
