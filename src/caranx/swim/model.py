@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from caranx.errors import ParameterError
 from caranx.swim import params as P
 from caranx.swim.params import SwimParams
 
@@ -311,6 +312,8 @@ def generalized_forces(
         Q += kin.points_J[N + 1].T @ bf.tip_force
     Q[3:] -= p.scalars[P.S_DAMP] * np.asarray(qd)[3:]
     if ext_force is not None:
+        if ext_body is None or ext_point is None:
+            raise ParameterError("ext_force needs ext_body and ext_point")
         for body, pt, f in zip(ext_body, ext_point, ext_force, strict=True):
             b = int(body)
             J = kin.com_J[b] + np.outer(perp(np.asarray(pt) - kin.com[b]), kin.E[b])

@@ -397,7 +397,7 @@ def _body_frames(sim: SwimSimulator) -> list[tuple[np.ndarray, np.ndarray, np.nd
 def _initial_state(sim: SwimSimulator, x0: Any) -> np.ndarray:
     n = sim.params.n_dof
     if x0 is not None:
-        x = np.asarray(v.float_tuple("x0", np.ravel(x0)), dtype=float)
+        x = np.array(v.float_tuple("x0", list(np.ravel(x0))), dtype=float)
         if x.shape != (2 * n,):
             raise v.ParameterError(f"x0 must have 2 (3 + N) = {2 * n} entries, got {x.size}")
         return x.copy()
