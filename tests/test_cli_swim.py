@@ -31,8 +31,13 @@ def test_swim_turns_with_bias_and_writes_files(run_cli, tmp_path):
     d = json.loads(out)
     assert d["f_hz"] == 1.2 and d["c1"] == 0.25 and d["bias_deg"] == [10.0] * 4
     assert d["metrics"]["turning_radius_m"] > 0
-    for name in ("trajectory.csv", "path.png", "speed.png", "forces.png", "metrics.json"):
+    for name in ("trajectory.csv", "forces.csv", "path.png", "speed.png", "forces.png",
+                 "metrics.json"):
         assert (tmp_path / name).stat().st_size > 0
+    forces = np.genfromtxt(tmp_path / "forces.csv", delimiter=",", names=True)
+    parts = sum(forces[f"{b}_reactive_fwd_n"] for b in ("head", "link1", "link2", "link3",
+                                                          "link4"))
+    assert np.allclose(parts, forces["thrust_n"], atol=1e-9)
     saved = json.loads((tmp_path / "metrics.json").read_text())
     assert saved["metrics"] == d["metrics"]
     traj = np.loadtxt(tmp_path / "trajectory.csv", delimiter=",", skiprows=1)

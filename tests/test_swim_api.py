@@ -231,3 +231,13 @@ def test_batch_equals_single_runs(paper):
     assert speeds[0] < speeds[1] < speeds[2]
     with pytest.raises(ParameterError, match="different fish"):
         simulate_batch([paper, paper.with_overrides(links_m=[0.1, 0.15])], 1.0)
+
+
+@pytest.mark.parametrize("module", ["caranx.swim.simulate", "caranx.swim.result",
+                                    "caranx.swim.studies"])
+def test_docstring_examples_run(module):
+    import doctest
+    import importlib
+
+    res = doctest.testmod(importlib.import_module(module))
+    assert res.attempted > 0 and res.failed == 0

@@ -103,8 +103,11 @@ def _write_outputs(res: Any, out: Path, data: dict[str, Any]) -> list[str]:
     files = []
     res.to_csv(out / "trajectory.csv")
     files.append(str(out / "trajectory.csv"))
+    fs = force_series(res)
+    atomic_write_text(out / "forces.csv", _forces_csv(fs))
+    files.append(str(out / "forces.csv"))
     for name, fig in (("path.png", plot_path(res)), ("speed.png", plot_speed(res)),
-                      ("forces.png", plot_forces(force_series(res)))):
+                      ("forces.png", plot_forces(fs))):
         try:
             with atomic_open(out / name, "wb") as fh:
                 fig.savefig(fh, format="png", dpi=110, bbox_inches="tight")
@@ -115,6 +118,25 @@ def _write_outputs(res: Any, out: Path, data: dict[str, Any]) -> list[str]:
     atomic_write_text(out / "metrics.json",
                       json.dumps({**data, "files": files}, indent=2, allow_nan=False) + "\n")
     return files
+
+
+def _forces_csv(fs: Any) -> str:
+    """Thrust, drag, lateral force and each body's reactive/resistive force (head frame)."""
+    import io
+
+    import numpy as np
+
+    cols = {"t_s": fs.t, "thrust_n": fs.thrust_n, "drag_n": fs.drag_n,
+            "lateral_n": fs.lateral_n}
+    for b in range(fs.link_reactive_n.shape[1]):
+        name = "head" if b == 0 else f"link{b}"
+        for kind, arr in (("reactive", fs.link_reactive_n), ("resistive", fs.link_resistive_n)):
+            cols[f"{name}_{kind}_fwd_n"] = arr[:, b, 0]
+            cols[f"{name}_{kind}_left_n"] = arr[:, b, 1]
+    buf = io.StringIO()
+    buf.write(",".join(cols) + "\n")
+    np.savetxt(buf, np.column_stack(list(cols.values())), delimiter=",", fmt="%.8g")
+    return buf.getvalue()
 
 
 def register(app: typer.Typer) -> None:

@@ -6,10 +6,10 @@ Stepping API (for the pool and anything that drives a fish at run time)
 >>> from caranx.presets import get_preset
 >>> from caranx.swim import SwimSimulator
 >>> sim = SwimSimulator(get_preset("paper"), dt=1e-3)
->>> sim.advance(0.5)                         # simulate 0.5 s (any multiple of dt)
->>> sim.command(f_hz=1.5, bias_rad=(0.1, 0.1, 0.1, 0.1))   # smooth change from now on
+>>> st = sim.advance(0.5)                    # simulate 0.5 s (any multiple of dt)
+>>> cmd = sim.command(f_hz=1.5, bias_rad=(0.1, 0.1, 0.1, 0.1))  # smooth change from now
 >>> sim.set_external_forces([(0, (0.0, 0.0), (0.0, 0.1))])  # body 0, world point, force
->>> sim.advance(0.5)
+>>> st = sim.advance(0.5)
 >>> st = sim.state                           # SwimState: t, pose, velocity, points_world
 >>> st.points_world.shape                    # nose, joints 1..N, tail tip
 (6, 2)
