@@ -37,7 +37,7 @@ def test_swim_turns_with_bias_and_writes_files(run_cli, tmp_path):
     forces = np.genfromtxt(tmp_path / "forces.csv", delimiter=",", names=True)
     parts = sum(forces[f"{b}_reactive_fwd_n"] for b in ("head", "link1", "link2", "link3",
                                                           "link4"))
-    assert np.allclose(parts, forces["thrust_n"], atol=1e-9)
+    assert np.allclose(parts, forces["thrust_n"], rtol=1e-6, atol=1e-8)  # %.8g in the file
     saved = json.loads((tmp_path / "metrics.json").read_text())
     assert saved["metrics"] == d["metrics"]
     traj = np.loadtxt(tmp_path / "trajectory.csv", delimiter=",", skiprows=1)
