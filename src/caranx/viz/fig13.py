@@ -1,0 +1,161 @@
+"""Drawing the 3-D body with Matplotlib, and the paper's Fig 13 (the visual simulation sequence).
+
+The paper shows its SolidWorks model moved by the joint angles in Simscape Multibody with the
+head held fixed (the fixed-head model of its Eqs 8-17). :func:`plot_fig13` does the same with
+the parametric body of :mod:`caranx.viz.body3d`: several poses over one period of the joint
+table, the head at the origin, drawn with flat Lambert shading (mplot3d, no GPU needed).
+
+Examples
+--------
+>>> from caranx.presets import get_preset
+>>> from caranx.table import joint_table
+>>> from caranx.viz.fig13 import plot_fig13
+>>> design = get_preset("paper")
+>>> fig = plot_fig13(design.fish, joint_table(design), n_poses=4)
+>>> len(fig.axes)
+4
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from caranx import _validate as v
+from caranx.design import FishDesign
+from caranx.viz.body3d import BodyMesh, BodyShape, body_mesh
+
+__all__ = ["LIGHT_DIRECTION", "shade_faces", "plot_body3d", "set_body_view", "plot_fig13"]
+
+#: Direction towards the light (world frame), unit vector.
+LIGHT_DIRECTION = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
+
+
+def shade_faces(mesh: BodyMesh, vertices: np.ndarray, *, ambient: float = 0.35) -> np.ndarray:
+    """Face colours, shape (F, 4): the part colour times ``ambient + (1 - ambient) max(n.L, 0)``.
+
+    Parameters
+    ----------
+    mesh : BodyMesh
+    vertices : ndarray, shape (V, 3), m
+        The posed vertices (:meth:`BodyMesh.vertices`).
+    """
+    tri = vertices[mesh.faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(n, axis=1, keepdims=True)
+    n = n / np.where(norm > 0, norm, 1.0)
+    lam = np.clip(n @ LIGHT_DIRECTION, 0.0, 1.0)
+    colors = mesh.face_colors()
+    colors[:, :3] *= (ambient + (1.0 - ambient) * lam)[:, None]
+    return colors
+
+
+def set_body_view(ax: Any, lo: Any, hi: Any, *, pad: float = 0.02, zoom: float = 1.0) -> None:
+    """Equal-scale limits around the box ``lo``..``hi`` (m, shape (3,)) and a clean 3-D axis."""
+    lo = np.asarray(lo, dtype=float) - pad
+    hi = np.asarray(hi, dtype=float) + pad
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(tuple(hi - lo), zoom=zoom)
+    ax.set_axis_off()
+
+
+def plot_body3d(
+    mesh: BodyMesh,
+    head_pose: Any = None,
+    q: Any = None,
+    *,
+    ax: Any = None,
+    elev: float = 28.0,
+    azim: float = -60.0,
+) -> tuple[Any, Any]:
+    """Draw the posed body in a 3-D axis.
+
+    Parameters
+    ----------
+    mesh : BodyMesh
+    head_pose : array_like, shape (3,), optional
+        Head ``(x, y, psi)`` (m, m, rad); default at the origin heading +x.
+    q : array_like, shape (N,), optional
+        Joint angles (rad).
+    ax : mpl_toolkits.mplot3d.Axes3D, optional
+        Created (in a new figure) when missing.
+    elev, azim : float
+        View angles (deg, Matplotlib's convention).
+
+    Returns
+    -------
+    (Figure, Poly3DCollection)
+    """
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    if ax is None:
+        fig = plt.figure(figsize=(6, 4))
+        ax = fig.add_subplot(projection="3d")
+    vert = mesh.vertices(head_pose, q)
+    coll = Poly3DCollection(
+        vert[mesh.faces], facecolors=shade_faces(mesh, vert), edgecolors="none",
+        linewidths=0, antialiased=False,
+    )
+    ax.add_collection3d(coll)
+    set_body_view(ax, vert.min(axis=0), vert.max(axis=0))
+    ax.view_init(elev=elev, azim=azim)
+    return ax.figure, coll
+
+
+def plot_fig13(
+    fish: FishDesign,
+    table: Any,
+    *,
+    n_poses: int = 6,
+    shape: BodyShape | None = None,
+    kind: str = "fourier",
+    elev: float = 28.0,
+    azim: float = -60.0,
+) -> Any:
+    """The paper's Fig 13: the 3-D body at ``n_poses`` instants of one period, head fixed.
+
+    Parameters
+    ----------
+    fish : FishDesign
+    table : JointTable
+        Its ``at(t)`` gives the joint angles; the poses are at ``t = i T / n_poses``.
+    n_poses : int
+        Number of panels (>= 1), laid out in rows of at most 3.
+    shape : BodyShape, optional
+    kind : str
+        Interpolation of the table (``"fourier"``, ``"spline"`` or ``"hold"``).
+    elev, azim : float
+        View angles (deg).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    n_poses = v.integer("n_poses", n_poses, minimum=1)
+    mesh = body_mesh(fish, shape)
+    period = float(table.period_s)
+    t = period * np.arange(n_poses) / n_poses
+    q = np.asarray(table.at(t, kind=kind)[0])
+    ncol = min(3, n_poses)
+    nrow = -(-n_poses // ncol)
+    fig = plt.figure(figsize=(3.6 * ncol, 2.2 * nrow))
+    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.9, wspace=0, hspace=0.1)
+    verts = mesh.vertices(np.zeros(3), q)  # (n_poses, V, 3)
+    lo, hi = verts.reshape(-1, 3).min(axis=0), verts.reshape(-1, 3).max(axis=0)
+    for i in range(n_poses):
+        ax = fig.add_subplot(nrow, ncol, i + 1, projection="3d")
+        plot_body3d(mesh, np.zeros(3), q[i], ax=ax, elev=elev, azim=azim)
+        set_body_view(ax, lo, hi)
+        ax.set_title(f"t = {t[i]:.3f} s  ({i}/{n_poses} T)", fontsize=9)
+    fig.suptitle(
+        f"Fig 13: visual simulation, head fixed, f = {1.0 / period:.3g} Hz, "
+        f"N = {fish.n_links} links",
+        fontsize=10,
+    )
+    return fig
