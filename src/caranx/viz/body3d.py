@@ -8,7 +8,8 @@ The body is made of closed triangle meshes, each attached to the rigid frames of
   the tail tip. A ring at a joint lies in the plane that bisects the two links it joins, its
   lateral half-axis stretched by ``1 / cos(q / 2)`` (a mitre), so the tube stays closed and
   keeps its width when the tail bends; it carries the aft segment's section, and where the
-  fore segment ends with a different section, that ring sits 4 mm ahead of the joint. Along the caudal fin the tube keeps the peduncle depth;
+  fore segment ends with a different section, that ring sits 4 mm ahead of the joint. Along
+  the caudal fin the tube keeps the peduncle depth;
 * the **caudal fin**: a lunate plate on the last link, its leading edges rising from the
   peduncle depth to ``caudal_fin.span_m`` over ``caudal_fin.chord_m`` (as in the profile), its
   trailing edge reaching the tail tip at the fin's tips with a notch of ``caudal_notch`` chords;
@@ -53,7 +54,7 @@ from caranx.body import body_points_world, body_profile, link_angles_world
 from caranx.design import FishDesign
 from caranx.errors import ParameterError
 
-__all__ = ["BodyShape", "MeshPart", "BodyMesh", "body_mesh", "PART_COLORS"]
+__all__ = ["PART_COLORS", "BodyMesh", "BodyShape", "MeshPart", "body_mesh"]
 
 # Where the sections on either side of a joint differ, the fore segment's last ring sits this far
 # ahead of the joint, so that the tube never pinches.
@@ -157,15 +158,15 @@ class BodyMesh:
         return int(self.faces.shape[0])
 
     def frames(self, head_pose: Any = None, q: Any = None) -> tuple[np.ndarray, ...]:
-        """Origins (..., 2N+1, 2), angles (..., 2N+1) and lateral stretch (..., 2N+1) of the frames."""
+        """Origins (..., 2N+1, 2), angles (..., 2N+1) and lateral stretch (..., 2N+1) of frames."""
         fish = self.fish
         n = fish.n_links
         pose = np.zeros(3) if head_pose is None else np.asarray(head_pose, dtype=float)
         qq = np.zeros(n) if q is None else np.asarray(q, dtype=float)
         pts = body_points_world(fish, pose, qq)  # (..., N + 2, 2): nose, joints, tip
         batch = pts.shape[:-2]
-        pose = np.broadcast_to(pose, batch + (3,))
-        qq = np.broadcast_to(qq, batch + (n,))
+        pose = np.broadcast_to(pose, (*batch, 3))
+        qq = np.broadcast_to(qq, (*batch, n))
         seg_ang = np.concatenate(
             [pose[..., 2:3] + np.pi, link_angles_world(fish, pose, qq)], axis=-1
         )  # (..., N + 1)
@@ -173,7 +174,7 @@ class BodyMesh:
         origins = np.concatenate([pts[..., : n + 1, :], pts[..., 1 : n + 1, :]], axis=-2)
         angles = np.concatenate([seg_ang, joint_ang], axis=-1)
         stretch = np.concatenate(
-            [np.ones(batch + (n + 1,)), 1.0 / np.cos(0.5 * qq)], axis=-1
+            [np.ones((*batch, n + 1)), 1.0 / np.cos(0.5 * qq)], axis=-1
         )
         return origins, angles, stretch
 
@@ -419,7 +420,9 @@ def _caudal(fish: FishDesign, shape: BodyShape, thickness: float) -> tuple[np.nd
     return np.full(len(local), fish.n_links), local, faces
 
 
-def _pectoral(fish: FishDesign, shape: BodyShape, thickness: float, side: int) -> tuple[np.ndarray, ...]:
+def _pectoral(
+    fish: FishDesign, shape: BodyShape, thickness: float, side: int
+) -> tuple[np.ndarray, ...]:
     head = fish.head
     prof = body_profile(fish)
     span = shape.pectoral_span_m or 0.8 * head.width_m

@@ -26,7 +26,7 @@ from caranx import _validate as v
 from caranx.design import FishDesign
 from caranx.viz.body3d import BodyMesh, BodyShape, body_mesh
 
-__all__ = ["LIGHT_DIRECTION", "shade_faces", "plot_body3d", "set_body_view", "plot_fig13"]
+__all__ = ["LIGHT_DIRECTION", "plot_body3d", "plot_fig13", "set_body_view", "shade_faces"]
 
 #: Direction towards the light (world frame), unit vector.
 LIGHT_DIRECTION = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
