@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 #: Step modules, in the order of the paper.
-STEP_MODULES = ("caranx.report.steps_gait",)
+STEP_MODULES = ("caranx.report.steps_gait", "caranx.report.steps_visual")
 
 
 @dataclass(frozen=True)
@@ -230,6 +230,9 @@ def reproduce(
     if not all(o.ok for o in outcomes):
         log = "\n\n".join(f"## {o.name}\n\n{o.detail}" for o in outcomes if not o.ok)
         ctx.write_text("errors.log", log)
+    from caranx.report.html import write_index
+
+    write_index(ctx, outcomes)  # index.html next to summary.md: the report for a browser
     return ReproduceResult(out_path, tuple(outcomes), out_path / "summary.md", tuple(ctx.files))
 
 
