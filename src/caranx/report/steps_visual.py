@@ -50,8 +50,7 @@ def _body3d(ctx: ReproduceContext) -> None:
     ext = rest.max(axis=0) - rest.min(axis=0)
     tm = mesh.to_trimesh()
     shape = mesh.shape
-    span = shape.pectoral_span_m or 0.8 * fish.head.width_m
-    chord = shape.pectoral_chord_m or 0.22 * fish.head.length_m
+    span, chord = shape.pectoral_size_m(fish)
     dihedral = np.degrees(shape.pectoral_dihedral_rad)
     depths = f"head {fish.head.depth_m:.3f} m, caudal span {fish.caudal_fin.span_m:.3f} m"
     md = f"""

@@ -113,6 +113,12 @@ class BodyShape:
         v.in_range("shape.pectoral_sweep_rad", self.pectoral_sweep_rad, 0.0, 1.2, "rad")
         v.in_range("shape.pectoral_dihedral_rad", self.pectoral_dihedral_rad, -1.2, 1.2, "rad")
 
+    def pectoral_size_m(self, fish: FishDesign) -> tuple[float, float]:
+        """Span and root chord (m) of a pectoral fin on ``fish`` (the defaults filled in)."""
+        span = self.pectoral_span_m or 0.8 * fish.head.width_m
+        chord = self.pectoral_chord_m or 0.22 * fish.head.length_m
+        return span, chord
+
 
 @dataclass(frozen=True)
 class MeshPart:
@@ -425,8 +431,7 @@ def _pectoral(
 ) -> tuple[np.ndarray, ...]:
     head = fish.head
     prof = body_profile(fish)
-    span = shape.pectoral_span_m or 0.8 * head.width_m
-    chord = shape.pectoral_chord_m or 0.22 * head.length_m
+    span, chord = shape.pectoral_size_m(fish)
     a0 = shape.pectoral_position * head.length_m
     a_mid = min(a0 + 0.5 * chord, head.length_m)
     w_here = float(prof.segments[0].width_at(a_mid))

@@ -24,6 +24,7 @@ import numpy as np
 
 from caranx import _validate as v
 from caranx.design import FishDesign
+from caranx.errors import ParameterError
 from caranx.viz.body3d import BodyMesh, BodyShape, body_mesh
 
 __all__ = ["LIGHT_DIRECTION", "plot_body3d", "plot_fig13", "set_body_view", "shade_faces"]
@@ -113,10 +114,11 @@ def plot_fig13(
     n_poses: int = 6,
     shape: BodyShape | None = None,
     kind: str = "fourier",
+    head_pose: Any = None,
     elev: float = 28.0,
     azim: float = -60.0,
 ) -> Any:
-    """The paper's Fig 13: the 3-D body at ``n_poses`` instants of one period, head fixed.
+    """The paper's Fig 13: the 3-D body at ``n_poses`` instants of one period.
 
     Parameters
     ----------
@@ -128,6 +130,9 @@ def plot_fig13(
     shape : BodyShape, optional
     kind : str
         Interpolation of the table (``"fourier"``, ``"spline"`` or ``"hold"``).
+    head_pose : array_like, shape (n_poses, 3), optional
+        Head pose ``(x, y, psi)`` at each instant (e.g. from a free-swimming run); default
+        the head held at the origin, as in the paper's fixed-head model.
     elev, azim : float
         View angles (deg).
 
@@ -146,15 +151,24 @@ def plot_fig13(
     nrow = -(-n_poses // ncol)
     fig = plt.figure(figsize=(3.6 * ncol, 2.2 * nrow))
     fig.subplots_adjust(left=0, right=1, bottom=0, top=0.9, wspace=0, hspace=0.1)
-    verts = mesh.vertices(np.zeros(3), q)  # (n_poses, V, 3)
+    if head_pose is None:
+        poses = np.zeros((n_poses, 3))
+    else:
+        poses = np.asarray(head_pose, dtype=float)
+        if poses.shape != (n_poses, 3) or not np.all(np.isfinite(poses)):
+            raise ParameterError(
+                f"head_pose must be finite with shape ({n_poses}, 3), got shape {poses.shape}"
+            )
+    verts = mesh.vertices(poses, q)  # (n_poses, V, 3)
     lo, hi = verts.reshape(-1, 3).min(axis=0), verts.reshape(-1, 3).max(axis=0)
     for i in range(n_poses):
         ax = fig.add_subplot(nrow, ncol, i + 1, projection="3d")
-        plot_body3d(mesh, np.zeros(3), q[i], ax=ax, elev=elev, azim=azim)
+        plot_body3d(mesh, poses[i], q[i], ax=ax, elev=elev, azim=azim)
         set_body_view(ax, lo, hi)
         ax.set_title(f"t = {t[i]:.3f} s  ({i}/{n_poses} T)", fontsize=9)
+    how = "head fixed" if head_pose is None else "swimming"
     fig.suptitle(
-        f"Fig 13: visual simulation, head fixed, f = {1.0 / period:.3g} Hz, "
+        f"Fig 13: visual simulation, {how}, f = {1.0 / period:.3g} Hz, "
         f"N = {fish.n_links} links",
         fontsize=10,
     )
