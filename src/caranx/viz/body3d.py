@@ -23,8 +23,9 @@ tail frame 0 of MODEL.md §1). The mesh stores each vertex's frame and local coo
 :meth:`BodyMesh.vertices` poses them (vectorised over any batch of poses).
 
 Export uses `trimesh <https://trimesh.org>`_ (binary glTF with one coloured node per part,
-and STL): a small, actively kept, numpy-only package that also checks the mesh (watertight,
-winding, volume) in the tests. It is imported only when exporting.
+stored y-up as glTF requires, and STL, kept z-up): a small, actively kept, numpy-only
+package that also checks the mesh (watertight, winding, volume) in the tests. It is imported
+only when exporting.
 
 Examples
 --------
@@ -54,11 +55,14 @@ from caranx.body import body_points_world, body_profile, link_angles_world
 from caranx.design import FishDesign
 from caranx.errors import ParameterError
 
-__all__ = ["PART_COLORS", "BodyMesh", "BodyShape", "MeshPart", "body_mesh"]
+__all__ = ["GLTF_FROM_WORLD", "PART_COLORS", "BodyMesh", "BodyShape", "MeshPart", "body_mesh"]
 
 # Where the sections on either side of a joint differ, the fore segment's last ring sits this far
 # ahead of the joint, so that the tube never pinches.
 _JOINT_GAP_M = 0.004
+
+#: World (x, y, z up) to glTF (X, Y up, Z) coordinates: a rotation of -90 deg about x.
+GLTF_FROM_WORLD = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 #: RGBA colours (0..1) of the parts in the glTF export and the renderings.
 PART_COLORS: dict[str, tuple[float, float, float, float]] = {
@@ -241,14 +245,19 @@ class BodyMesh:
             raise ParameterError("to_trimesh takes one pose, not a batch of poses")
         return trimesh.Trimesh(vertices=vert, faces=self.faces, process=False)
 
-    def to_scene(self, head_pose: Any = None, q: Any = None) -> Any:
-        """The posed body as a ``trimesh.Scene`` with one coloured node per part."""
+    def to_scene(self, head_pose: Any = None, q: Any = None, *, y_up: bool = False) -> Any:
+        """The posed body as a ``trimesh.Scene`` with one coloured node per part.
+
+        With ``y_up`` the coordinates are glTF's (X, Y, Z) = (x, z, -y): world up is +Y.
+        """
         trimesh = _trimesh()
         from trimesh.visual.material import PBRMaterial
 
         vert = self.vertices(head_pose, q)
         if vert.ndim != 2:
             raise ParameterError("to_scene takes one pose, not a batch of poses")
+        if y_up:
+            vert = vert @ GLTF_FROM_WORLD.T
         scene = trimesh.Scene()
         for p in self.parts:
             faces = self.faces[p.face_start : p.face_stop]
@@ -268,8 +277,12 @@ class BodyMesh:
         return scene
 
     def glb_bytes(self, head_pose: Any = None, q: Any = None) -> bytes:
-        """Binary glTF 2.0 of the posed body (one node per part), as bytes."""
-        return bytes(self.to_scene(head_pose, q).export(file_type="glb"))
+        """Binary glTF 2.0 of the posed body (one node per part), as bytes.
+
+        glTF is y-up: the vertices are stored as ``GLTF_FROM_WORLD @ (x, y, z)``, so any
+        viewer shows the fish upright. Units are metres.
+        """
+        return bytes(self.to_scene(head_pose, q, y_up=True).export(file_type="glb"))
 
     def stl_bytes(self, head_pose: Any = None, q: Any = None) -> bytes:
         """Binary STL of the posed body, as bytes."""
