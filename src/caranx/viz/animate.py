@@ -259,6 +259,7 @@ def render_top_frames(
     dpi: int = 80,
     trail_s: float | None = None,
     force_scale_m_per_n: float | None = None,
+    extent_m: tuple[float, float, float, float] | None = None,
     progress: Progress | None = None,
 ) -> list[np.ndarray]:
     """Draw the top-view frames.
@@ -275,6 +276,9 @@ def render_top_frames(
         Length of the tail-tip trail (s); default the whole history.
     force_scale_m_per_n : float, optional
         Arrow length per newton; default so that the largest force is 0.3 body lengths.
+    extent_m : (xmin, xmax, ymin, ymax), optional
+        The world window shown (m), e.g. a pool; default the whole path with a margin. It is
+        widened along one axis to the frame's aspect ratio (equal scales).
     progress : callable, optional
         ``progress(done, total)`` after each frame.
 
@@ -289,8 +293,17 @@ def render_top_frames(
     pts = body_points_world(fish, motion.head_pose, motion.q)  # (n, N + 2, 2)
     outline = outline_world(fish, motion.head_pose, motion.q)  # (n, K, 2)
     body_len = fish.body_length_m
-    lo = outline.reshape(-1, 2).min(axis=0) - 0.15 * body_len
-    hi = outline.reshape(-1, 2).max(axis=0) + 0.15 * body_len
+    if extent_m is None:
+        lo = outline.reshape(-1, 2).min(axis=0) - 0.15 * body_len
+        hi = outline.reshape(-1, 2).max(axis=0) + 0.15 * body_len
+    else:
+        x0, x1, y0, y1 = (v.finite("extent_m", e, "m") for e in extent_m)
+        if not (x1 > x0 and y1 > y0):
+            raise ParameterError(
+                f"extent_m must be (xmin, xmax, ymin, ymax) with xmax > xmin and ymax > ymin, "
+                f"got {tuple(extent_m)}"
+            )
+        lo, hi = np.array([x0, y0]), np.array([x1, y1])
     # Equal scales: widen the shorter side of the view to the frame's aspect ratio.
     aspect = size[1] / size[0]
     span = hi - lo

@@ -1,0 +1,157 @@
+"""Headless animations: the motion they show, and MP4/GIF files that decode frame by frame."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+
+import numpy as np
+import pytest
+
+from caranx.errors import ParameterError
+from caranx.presets import get_preset
+from caranx.table import joint_table
+from caranx.viz.animate import (
+    SwimMotion,
+    animate_3d,
+    animate_top,
+    render_top_frames,
+    write_video,
+)
+
+imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+PIL_Image = pytest.importorskip("PIL.Image")
+
+SMALL = (160, 96)
+
+
+def _design(n: int = 4):
+    design = get_preset("paper")
+    if n != design.fish.n_links:
+        design = design.with_overrides(links_m=[design.fish.tail_length_m / n] * n)
+    return design
+
+
+def _mp4_frames(path) -> tuple[dict, list[np.ndarray]]:
+    """Decode an MP4 with the ffmpeg binary: its stream size and fps, and every frame."""
+    exe = imageio_ffmpeg.get_ffmpeg_exe()
+    info = subprocess.run([exe, "-hide_banner", "-i", str(path)], capture_output=True, text=True)
+    stream = next(line for line in info.stderr.splitlines() if "Video:" in line)
+    w, h = (int(x) for x in re.search(r" (\d{2,5})x(\d{2,5})[ ,]", stream).groups())
+    fps = float(re.search(r"([\d.]+) fps", stream).group(1))
+    raw = subprocess.run(
+        [exe, "-v", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+        capture_output=True, check=True,
+    ).stdout
+    assert len(raw) % (w * h * 3) == 0
+    frames = list(np.frombuffer(raw, np.uint8).reshape(-1, h, w, 3))
+    return {"size": (w, h), "fps": fps}, frames
+
+
+def _gif(path) -> tuple[int, list[int], tuple[int, int]]:
+    with PIL_Image.open(path) as im:
+        durations = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            durations.append(im.info["duration"])
+        return im.n_frames, durations, im.size
+
+
+@pytest.mark.parametrize("n", [1, 2, 4, 7])
+def test_straight_motion_plays_the_table_on_a_straight_head(n: int) -> None:
+    design = _design(n)
+    table = joint_table(design)
+    m = SwimMotion.straight(design.fish, table, speed_m_s=0.3, duration_s=1.5, fps=12,
+                            heading_rad=0.5)
+    assert m.n_frames == 18 and m.n_links == n
+    assert np.allclose(m.t, np.arange(18) / 12)
+    assert np.allclose(m.head_pose[:, 0], 0.3 * m.t * np.cos(0.5))
+    assert np.allclose(m.head_pose[:, 1], 0.3 * m.t * np.sin(0.5))
+    assert np.allclose(m.head_pose[:, 2], 0.5)
+    assert np.allclose(m.q, table.at(m.t)[0])
+
+
+def test_motion_is_validated() -> None:
+    t = np.arange(3) * 0.1
+    with pytest.raises(ParameterError, match="strictly increasing"):
+        SwimMotion(t[::-1], np.zeros((3, 3)), np.zeros((3, 4)))
+    with pytest.raises(ParameterError, match=r"head_pose must have shape \(3, 3\)"):
+        SwimMotion(t, np.zeros((3, 2)), np.zeros((3, 4)))
+    with pytest.raises(ParameterError, match="link_forces"):
+        SwimMotion(t, np.zeros((3, 3)), np.zeros((3, 4)), np.zeros((3, 3, 2)))
+    with pytest.raises(ParameterError, match="q must be finite"):
+        SwimMotion(t, np.zeros((3, 3)), np.full((3, 4), np.nan))
+    design = _design(4)
+    m = SwimMotion(t, np.zeros((3, 3)), np.zeros((3, 2)))
+    with pytest.raises(ParameterError, match="one column per joint"):
+        render_top_frames(design.fish, m, size_px=SMALL)
+    with pytest.raises(ParameterError, match="multiples of 16"):
+        render_top_frames(design.fish, SwimMotion(t, np.zeros((3, 3)), np.zeros((3, 4))),
+                          size_px=(100, 96))
+
+
+@pytest.mark.parametrize("view", ["top", "3d"])
+def test_mp4_and_gif_decode_with_every_frame(view: str, tmp_path) -> None:
+    design = _design(4)
+    rng = np.random.default_rng(1)
+    m = SwimMotion.straight(design.fish, joint_table(design), speed_m_s=0.2, duration_s=0.7,
+                            fps=10)
+    if view == "top":
+        m = SwimMotion(m.t, m.head_pose, m.q, rng.normal(size=(m.n_frames, 4, 2)), "forces")
+    calls: list[tuple[int, int]] = []
+    animate = animate_top if view == "top" else animate_3d
+    res = animate(design.fish, m, mp4=tmp_path / "a.mp4", gif=tmp_path / "a.gif", fps=10,
+                  size_px=SMALL, progress=lambda i, n: calls.append((i, n)))
+    assert calls == [(i + 1, 7) for i in range(7)]
+    assert res.n_frames == 7 and res.size_px == SMALL
+    meta, frames = _mp4_frames(res.mp4)
+    assert len(frames) == 7
+    assert tuple(meta["size"]) == SMALL and meta["fps"] == pytest.approx(10)
+    n_gif, durations, size = _gif(res.gif)
+    assert n_gif == 7 and size == SMALL
+    assert durations == [100] * 7  # 10 frames per second
+    # The MP4 frames are the rendered frames, up to lossy compression.
+    rendered = (render_top_frames(design.fish, m, size_px=SMALL) if view == "top" else None)
+    if rendered is not None:
+        err = np.mean([np.abs(a.astype(int) - b.astype(int)).mean()
+                       for a, b in zip(rendered, frames, strict=True)])
+        assert err < 6.0
+
+
+def test_top_view_follows_the_head() -> None:
+    """The drawn body moves across the frame by the same number of pixels each frame."""
+    design = _design(4)
+    t = np.arange(5) * 0.1
+    pose = np.column_stack([0.5 * t, np.zeros(5), np.zeros(5)])  # 5 cm per frame along +x
+    m = SwimMotion(t, pose, np.zeros((5, 4)))
+    frames = render_top_frames(design.fish, m, size_px=(320, 192))
+    body_rgb = np.array([0x6B, 0x8C, 0xB3])
+    cx = []
+    for f in frames:
+        mask = np.all(np.abs(f.astype(int) - body_rgb) < 12, axis=-1)
+        assert mask.sum() > 50
+        cx.append(np.nonzero(mask)[1].mean())
+    steps = np.diff(cx)
+    assert np.all(steps > 2.0)  # it moves right
+    assert np.ptp(steps) < 1.0  # at a constant rate in pixels
+    # ... and mirroring the joint angles mirrors the drawing about the swimming line
+    q = np.tile([0.3, 0.2, 0.2, 0.2], (1, 1))
+    one = [SwimMotion([0.0], [[0.0, 0.0, 0.0]], s * q) for s in (1, -1)]
+    right, left = (
+        render_top_frames(design.fish, mo, size_px=(320, 192), extent_m=(-0.5, 0.3, -0.3, 0.3))[0]
+        for mo in one
+    )
+    rows_r = np.nonzero(np.all(np.abs(right.astype(int) - body_rgb) < 12, axis=-1))[0]
+    rows_l = np.nonzero(np.all(np.abs(left.astype(int) - body_rgb) < 12, axis=-1))[0]
+    assert rows_r.mean() > rows_l.mean()  # bent right (-y) draws lower in the image
+
+
+def test_write_video_refuses_bad_frames(tmp_path) -> None:
+    with pytest.raises(ParameterError, match="at least one frame"):
+        write_video([], fps=10, gif=tmp_path / "x.gif")
+    frames = [np.zeros((96, 160, 3), np.uint8), np.zeros((96, 128, 3), np.uint8)]
+    with pytest.raises(ParameterError, match="uint8"):
+        write_video(frames, fps=10, gif=tmp_path / "x.gif")
+    with pytest.raises(ParameterError, match="fps"):
+        write_video(frames[:1], fps=0, gif=tmp_path / "x.gif")
+    assert not (tmp_path / "x.gif").exists()
