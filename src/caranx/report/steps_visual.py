@@ -8,6 +8,7 @@ has them); otherwise the joint table played on a head moving straight at
 
 from __future__ import annotations
 
+import io
 import time
 
 import numpy as np
@@ -31,9 +32,11 @@ def _shape(ctx: ReproduceContext):  # type: ignore[no-untyped-def]
 
 
 def _body3d(ctx: ReproduceContext) -> None:
+    import PIL.Image
+
     from caranx.table import joint_table
     from caranx.viz.body3d import body_mesh
-    from caranx.viz.fig13 import plot_body3d
+    from caranx.viz.fig13 import crop_to_ink, render_body_rgb
 
     fish = ctx.design.fish
     mesh = body_mesh(fish, _shape(ctx))
@@ -44,8 +47,11 @@ def _body3d(ctx: ReproduceContext) -> None:
         ctx.write_bytes("body/fish.stl", mesh.stl_bytes()),
         ctx.write_bytes("body/fish_quarter_period.glb", mesh.glb_bytes(None, q_quarter)),
     ]
-    fig, _ = plot_body3d(mesh)
-    files.insert(0, ctx.save_figure("body/fish_3d.png", fig))
+    rest = mesh.vertices()
+    image = crop_to_ink([render_body_rgb(mesh, None, None, rest.min(axis=0), rest.max(axis=0))])
+    buf = io.BytesIO()
+    PIL.Image.fromarray(image[0]).save(buf, format="PNG", optimize=True)
+    files.insert(0, ctx.write_bytes("body/fish_3d.png", buf.getvalue()))
     rest = mesh.vertices()
     ext = rest.max(axis=0) - rest.min(axis=0)
     tm = mesh.to_trimesh()

@@ -27,7 +27,15 @@ from caranx.design import FishDesign
 from caranx.errors import ParameterError
 from caranx.viz.body3d import BodyMesh, BodyShape, body_mesh
 
-__all__ = ["LIGHT_DIRECTION", "plot_body3d", "plot_fig13", "set_body_view", "shade_faces"]
+__all__ = [
+    "LIGHT_DIRECTION",
+    "crop_to_ink",
+    "plot_body3d",
+    "plot_fig13",
+    "render_body_rgb",
+    "set_body_view",
+    "shade_faces",
+]
 
 #: Direction towards the light (world frame), unit vector.
 LIGHT_DIRECTION = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
@@ -107,6 +115,42 @@ def plot_body3d(
     return ax.figure, coll
 
 
+def render_body_rgb(
+    mesh: BodyMesh,
+    head_pose: Any,
+    q: Any,
+    lo: Any,
+    hi: Any,
+    *,
+    elev: float = 28.0,
+    azim: float = -60.0,
+    size_px: tuple[int, int] = (900, 600),
+) -> np.ndarray:
+    """The posed body drawn headless in the box ``lo``..``hi`` (m), as an RGB image (h, w, 3)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    dpi = 100
+    fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0), projection="3d")
+    plot_body3d(mesh, head_pose, q, ax=ax, elev=elev, azim=azim)
+    set_body_view(ax, lo, hi, zoom=1.0)
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+
+
+def crop_to_ink(images: list[np.ndarray], *, pad: int = 6) -> list[np.ndarray]:
+    """Crop RGB images (same size) to the union box of their non-white pixels, plus ``pad``."""
+    ink = np.any(np.stack(images) < 250, axis=(0, 3))  # (h, w): drawn in any image
+    rows, cols = np.nonzero(ink)
+    if rows.size == 0:
+        return list(images)
+    r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, ink.shape[0])
+    c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, ink.shape[1])
+    return [im[r0:r1, c0:c1] for im in images]
+
+
 def plot_fig13(
     fish: FishDesign,
     table: Any,
@@ -147,10 +191,6 @@ def plot_fig13(
     period = float(table.period_s)
     t = period * np.arange(n_poses) / n_poses
     q = np.asarray(table.at(t, kind=kind)[0])
-    ncol = min(3, n_poses)
-    nrow = -(-n_poses // ncol)
-    fig = plt.figure(figsize=(3.6 * ncol, 2.2 * nrow))
-    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.9, wspace=0, hspace=0.1)
     if head_pose is None:
         poses = np.zeros((n_poses, 3))
     else:
@@ -161,10 +201,24 @@ def plot_fig13(
             )
     verts = mesh.vertices(poses, q)  # (n_poses, V, 3)
     lo, hi = verts.reshape(-1, 3).min(axis=0), verts.reshape(-1, 3).max(axis=0)
+    # Each pose is drawn in its own 3-D scene (same box, same view), then all are cropped to
+    # the union of what they drew and tiled: mplot3d axes cannot be packed tightly.
+    images = [
+        render_body_rgb(mesh, poses[i], q[i], lo, hi, elev=elev, azim=azim)
+        for i in range(n_poses)
+    ]
+    crops = crop_to_ink(images)
+    r1, c1 = crops[0].shape[:2]
+    ncol = min(3, n_poses)
+    nrow = -(-n_poses // ncol)
+    aspect = r1 / c1
+    fig = plt.figure(figsize=(3.4 * ncol, 3.4 * aspect * nrow + 0.6))
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=1 - 0.5 / fig.get_figheight(),
+                        wspace=0.02, hspace=0.15)
     for i in range(n_poses):
-        ax = fig.add_subplot(nrow, ncol, i + 1, projection="3d")
-        plot_body3d(mesh, poses[i], q[i], ax=ax, elev=elev, azim=azim)
-        set_body_view(ax, lo, hi)
+        ax = fig.add_subplot(nrow, ncol, i + 1)
+        ax.imshow(crops[i], interpolation="antialiased")
+        ax.set_axis_off()
         ax.set_title(f"t = {t[i]:.3f} s  ({i}/{n_poses} T)", fontsize=9)
     how = "head fixed" if head_pose is None else "swimming"
     fig.suptitle(
