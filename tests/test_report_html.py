@@ -143,7 +143,7 @@ def test_fig13_has_one_panel_per_pose() -> None:
 def test_shading_lights_faces_that_face_the_light() -> None:
     """Outward normals: the top of the straight body is lit, its underside only ambient."""
     from caranx.viz.body3d import body_mesh
-    from caranx.viz.fig13 import LIGHT_DIRECTION, shade_faces
+    from caranx.viz.fig13 import LIGHT_DIRECTION, shade_faces, view_direction
 
     mesh = body_mesh(get_preset("paper").fish)
     vert = mesh.vertices()
@@ -158,3 +158,7 @@ def test_shading_lights_faces_that_face_the_light() -> None:
     assert ratio_top == pytest.approx(0.3 + 0.7 * max(float(n[top] @ LIGHT_DIRECTION), 0.0))
     assert ratio_top > 0.8
     assert colors[bottom, 0] / base[bottom, 0] == pytest.approx(0.3)
+    # seen from straight above, the underside is culled and the top is opaque
+    culled = shade_faces(mesh, vert, view=view_direction(90.0, 0.0))
+    assert culled[bottom, 3] == 0.0 and culled[top, 3] == 1.0
+    assert np.array_equal(culled[:, 3] == 0.0, n[:, 2] < 0.0)

@@ -76,7 +76,8 @@ fins are drawn only (the design has no pectoral fins; their size is assumed).
 | pectoral fin (assumed) | span {span:.3f} m, chord {chord:.3f} m, dihedral {dihedral:.0f} deg |
 
 Open the `.glb` in any glTF viewer (a browser-based one, Blender, Windows 3D Viewer); the
-`.stl` in a slicer or CAD tool. Units are metres, z up, the fish heading along +x.
+`.stl` in a slicer or CAD tool. Units are metres and the fish heads along +x; the glTF is
+stored y-up as the format requires (viewers show the fish upright), the STL z-up.
 """
     ctx.add_section("3-D body of the design (glTF, STL)", md, files)
 

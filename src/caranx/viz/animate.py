@@ -384,7 +384,7 @@ def render_3d_frames(
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
     from caranx.viz.body3d import body_mesh
-    from caranx.viz.fig13 import set_body_view, shade_faces
+    from caranx.viz.fig13 import set_body_view, shade_faces, view_direction
 
     _check_motion(fish, motion)
     size = _check_size(size_px)
@@ -398,6 +398,7 @@ def render_3d_frames(
     fig = _figure(size, dpi)
     ax = fig.add_axes((0.0, 0.0, 1.0, 0.92), projection="3d")
     ax.view_init(elev=elev, azim=azim)
+    camera = view_direction(elev, azim)
     ax.computed_zorder = False  # the floor under the trail under the body, always
     coll = Poly3DCollection(verts[0][mesh.faces], edgecolors="none", linewidths=0,
                             antialiased=False, zorder=3)
@@ -422,7 +423,7 @@ def render_3d_frames(
     for i in range(n):
         vi = verts[i]
         coll.set_verts(vi[mesh.faces])
-        coll.set_facecolor(shade_faces(mesh, vi))
+        coll.set_facecolor(shade_faces(mesh, vi, view=camera))
         c = np.array([motion.head_pose[i, 0], motion.head_pose[i, 1], 0.0])
         lo, hi = c + r_lo, c + r_hi
         floor.set_segments(_floor_lines(lo, hi, z_floor, spacing))

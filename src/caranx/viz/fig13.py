@@ -35,13 +35,26 @@ __all__ = [
     "render_body_rgb",
     "set_body_view",
     "shade_faces",
+    "view_direction",
 ]
 
 #: Direction towards the light (world frame), unit vector.
 LIGHT_DIRECTION = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
 
 
-def shade_faces(mesh: BodyMesh, vertices: np.ndarray, *, ambient: float = 0.35) -> np.ndarray:
+def view_direction(elev: float, azim: float) -> np.ndarray:
+    """Unit vector from the scene towards the camera of an mplot3d view (angles in deg)."""
+    e, a = np.radians(elev), np.radians(azim)
+    return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+
+
+def shade_faces(
+    mesh: BodyMesh,
+    vertices: np.ndarray,
+    *,
+    ambient: float = 0.35,
+    view: np.ndarray | None = None,
+) -> np.ndarray:
     """Face colours, shape (F, 4): the part colour times ``ambient + (1 - ambient) max(n.L, 0)``.
 
     Parameters
@@ -49,6 +62,12 @@ def shade_faces(mesh: BodyMesh, vertices: np.ndarray, *, ambient: float = 0.35) 
     mesh : BodyMesh
     vertices : ndarray, shape (V, 3), m
         The posed vertices (:meth:`BodyMesh.vertices`).
+    ambient : float
+        Share of the colour a face keeps in the dark.
+    view : ndarray, shape (3,), optional
+        Direction towards the camera (:func:`view_direction`); faces turned away from it are
+        made fully transparent (back-face culling: the parts are closed, so they are hidden
+        anyway, and Matplotlib's painter's sort would otherwise let some show through).
     """
     tri = vertices[mesh.faces]
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
@@ -57,6 +76,8 @@ def shade_faces(mesh: BodyMesh, vertices: np.ndarray, *, ambient: float = 0.35) 
     lam = np.clip(n @ LIGHT_DIRECTION, 0.0, 1.0)
     colors = mesh.face_colors()
     colors[:, :3] *= (ambient + (1.0 - ambient) * lam)[:, None]
+    if view is not None:
+        colors[n @ np.asarray(view, dtype=float) < 0.0, 3] = 0.0
     return colors
 
 
@@ -106,7 +127,8 @@ def plot_body3d(
         ax = fig.add_subplot(projection="3d")
     vert = mesh.vertices(head_pose, q)
     coll = Poly3DCollection(
-        vert[mesh.faces], facecolors=shade_faces(mesh, vert), edgecolors="none",
+        vert[mesh.faces], facecolors=shade_faces(mesh, vert, view=view_direction(elev, azim)),
+        edgecolors="none",
         linewidths=0, antialiased=False,
     )
     ax.add_collection3d(coll)
