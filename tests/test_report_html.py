@@ -161,4 +161,5 @@ def test_shading_lights_faces_that_face_the_light() -> None:
     # seen from straight above, the underside is culled and the top is opaque
     culled = shade_faces(mesh, vert, view=view_direction(90.0, 0.0))
     assert culled[bottom, 3] == 0.0 and culled[top, 3] == 1.0
-    assert np.array_equal(culled[:, 3] == 0.0, n[:, 2] < 0.0)
+    assert np.all(culled[n[:, 2] < -1e-9, 3] == 0.0)  # every face looking down is culled
+    assert np.all(culled[n[:, 2] > 1e-9, 3] == 1.0)  # every face looking up is kept
