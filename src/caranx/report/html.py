@@ -142,7 +142,7 @@ def file_html(out: Path, rel: str, files: Sequence[str]) -> str:
 def _size(path: Path) -> str:
     if not path.is_file():
         return "missing"
-    n = path.stat().st_size
+    n = float(path.stat().st_size)
     for unit in ("B", "KB", "MB"):
         if n < 1024 or unit == "MB":
             return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"

@@ -154,12 +154,12 @@ def render_body_rgb(
 
     dpi = 100
     fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
-    FigureCanvasAgg(fig)
+    canvas = FigureCanvasAgg(fig)
     ax = fig.add_axes((0.0, 0.0, 1.0, 1.0), projection="3d")
     plot_body3d(mesh, head_pose, q, ax=ax, elev=elev, azim=azim)
     set_body_view(ax, lo, hi, zoom=1.0)
-    fig.canvas.draw()
-    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 def crop_to_ink(images: list[np.ndarray], *, pad: int = 6) -> list[np.ndarray]:
