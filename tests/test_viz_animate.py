@@ -155,3 +155,43 @@ def test_write_video_refuses_bad_frames(tmp_path) -> None:
     with pytest.raises(ParameterError, match="fps"):
         write_video(frames[:1], fps=0, gif=tmp_path / "x.gif")
     assert not (tmp_path / "x.gif").exists()
+
+
+def test_resampled_motion_interpolates_the_run() -> None:
+    t = np.arange(301) / 100.0  # 3 s at 100 Hz
+    pose = np.column_stack([0.2 * t, -0.1 * t, 0.05 * t])
+    q = np.column_stack([np.sin(2 * np.pi * t), t**2])
+    forces = np.stack([np.column_stack([t, 2 * t])] * 2, axis=1)  # (n, 2, 2)
+    m = SwimMotion(t, pose, q, forces, "run").resampled(8, start_s=1.03, duration_s=1.0)
+    assert np.allclose(m.t, 1.03 + np.arange(9) / 8)
+    assert np.allclose(m.head_pose, np.column_stack([0.2 * m.t, -0.1 * m.t, 0.05 * m.t]))
+    assert np.allclose(m.q[:, 0], np.interp(m.t, t, q[:, 0]))
+    assert np.allclose(m.q[:, 1], m.t**2, atol=1e-4)  # linear interpolation of a parabola
+    assert np.allclose(m.link_forces[:, 1, 1], 2 * m.t) and m.label == "run"
+    assert SwimMotion(t, pose, q).resampled(10).n_frames == 31  # the whole run by default
+    with pytest.raises(ParameterError, match="start_s must lie in the run"):
+        SwimMotion(t, pose, q).resampled(10, start_s=5.0)
+
+
+def test_visual_step_shows_a_given_run(tmp_path) -> None:
+    """A SwimMotion left in ctx.data is animated (its last period) instead of the stand-in."""
+    from caranx.report.reproduce import ReproduceContext
+    from caranx.report.steps_visual import STEPS
+
+    design = _design(4)
+    t = np.arange(301) / 100.0
+    q = joint_table(design).at(t)[0]
+    pose = np.column_stack([0.1 * t, 0.02 * np.sin(2 * np.pi * t), np.zeros_like(t)])
+    forces = np.ones((t.size, 4, 2))
+    ctx = ReproduceContext(out=tmp_path, design=design, design_label="paper", quick=True,
+                           data={"swim_motion": SwimMotion(t, pose, q, forces, "free swim")})
+    step = next(s for s in STEPS if s.name == "animations")
+    step.run(ctx)
+    (section,) = ctx.sections
+    assert "`free swim`" in section.markdown
+    assert set(section.files) == {f"animations/swim_{v}.{e}" for v in ("top", "3d")
+                                  for e in ("mp4", "gif")}
+    for view in ("top", "3d"):  # quick: the last 1 s period at 8 fps, both ends: 9 frames
+        _, frames = _mp4_frames(tmp_path / f"animations/swim_{view}.mp4")
+        assert len(frames) == 9
+        assert _gif(tmp_path / f"animations/swim_{view}.gif")[0] == 9

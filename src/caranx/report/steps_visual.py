@@ -1,7 +1,7 @@
 """Reproduction steps for the pictures: the 3-D body (glTF, STL), Fig 13 and the animations.
 
-The animations show ``ctx.data["swim_motion"]`` when an earlier step left a
-:class:`caranx.viz.animate.SwimMotion` there (a free-swimming run, with per-link forces if it
+The animations show the last periods of ``ctx.data["swim_motion"]`` when an earlier step left
+a :class:`caranx.viz.animate.SwimMotion` there (a free-swimming run, with per-link forces if it
 has them); otherwise the joint table played on a head moving straight at
 :data:`PLACEHOLDER_SPEED_BL_S` body lengths per second, a stand-in that has no dynamics in it.
 """
@@ -114,13 +114,10 @@ def _animations(ctx: ReproduceContext) -> None:
     for view, animate in (("top", animate_top), ("3d", animate_3d)):
         periods, fps, size = settings[view]
         if isinstance(given, SwimMotion):
-            motion = given
-            step = max(1, round(1.0 / (fps * float(np.median(np.diff(motion.t))))))
-            keep = slice(None, None, step) if motion.n_frames > 1 else slice(None)
-            motion = SwimMotion(
-                motion.t[keep], motion.head_pose[keep], motion.q[keep],
-                None if motion.link_forces is None else motion.link_forces[keep], motion.label,
-            )
+            # the last `periods` periods of the run (its steady state), at the frame rate
+            duration = periods * table.period_s
+            start = max(float(given.t[0]), float(given.t[-1]) - duration)
+            motion = given.resampled(fps, start_s=start, duration_s=duration)
         else:
             motion = SwimMotion.straight(
                 fish, table, speed_m_s=PLACEHOLDER_SPEED_BL_S * fish.body_length_m,

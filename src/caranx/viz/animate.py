@@ -124,6 +124,33 @@ class SwimMotion:
         """Number of joints N."""
         return int(self.q.shape[1])
 
+    def resampled(
+        self, fps: float, *, start_s: float | None = None, duration_s: float | None = None
+    ) -> SwimMotion:
+        """The motion at frame times ``start_s + k / fps`` within the run (linear interpolation).
+
+        ``start_s`` defaults to the first time, ``duration_s`` to the rest of the run. Angles
+        are interpolated as given (give an unwrapped heading).
+        """
+        rate = v.positive("fps", fps, "1/s")
+        t0 = float(self.t[0]) if start_s is None else v.finite("start_s", start_s, "s")
+        t_end = float(self.t[-1])
+        if duration_s is not None:
+            t_end = min(t_end, t0 + v.positive("duration_s", duration_s, "s"))
+        if not float(self.t[0]) <= t0 <= t_end:
+            raise ParameterError(
+                f"start_s must lie in the run [{self.t[0]:g}, {self.t[-1]:g}] s, got {t0:g}"
+            )
+        t = t0 + np.arange(int(np.floor((t_end - t0) * rate + 1e-9)) + 1) / rate
+
+        def interp(arr: np.ndarray) -> np.ndarray:
+            flat = arr.reshape(arr.shape[0], -1)
+            out = np.column_stack([np.interp(t, self.t, flat[:, k]) for k in range(flat.shape[1])])
+            return out.reshape((t.size, *arr.shape[1:]))
+
+        forces = None if self.link_forces is None else interp(self.link_forces)
+        return SwimMotion(t, interp(self.head_pose), interp(self.q), forces, self.label)
+
     @classmethod
     def straight(
         cls,
