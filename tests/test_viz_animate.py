@@ -195,3 +195,24 @@ def test_visual_step_shows_a_given_run(tmp_path) -> None:
         _, frames = _mp4_frames(tmp_path / f"animations/swim_{view}.mp4")
         assert len(frames) == 9
         assert _gif(tmp_path / f"animations/swim_{view}.gif")[0] == 9
+
+
+def test_force_arrows_point_along_the_forces() -> None:
+    design = _design(4)
+    arrow_rgb = np.array([0xC0, 0x39, 0x2B])
+    extent = (-0.5, 0.3, -0.3, 0.3)
+
+    def red_rows(forces):
+        m = SwimMotion([0.0], [[0.0, 0.0, 0.0]], np.zeros((1, 4)), forces)
+        frame = render_top_frames(design.fish, m, size_px=(320, 192), extent_m=extent)[0]
+        mask = np.all(np.abs(frame.astype(int) - arrow_rgb) < 20, axis=-1)
+        mask[:40] = False  # leave out the legend's patch in the upper part of the frame
+        return np.nonzero(mask)[0]
+
+    assert red_rows(None).size == 0
+    up = np.zeros((1, 4, 2))
+    up[..., 1] = 1.0  # +y: to the fish's left, up in the picture
+    down = -up
+    rows_up, rows_down = red_rows(up), red_rows(down)
+    assert rows_up.size > 20 and rows_down.size > 20
+    assert rows_up.mean() < rows_down.mean()  # image rows grow downwards
