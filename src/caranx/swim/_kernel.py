@@ -88,7 +88,7 @@ def make_work(n_links: int) -> tuple:
     )
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _kin(q, qd, bodies, pts, vel, bia, tn, om, com):
     nb = bodies.shape[0]
     phi = q[2] + math.pi
@@ -126,7 +126,7 @@ def _kin(q, qd, bodies, pts, vel, bia, tn, om, com):
         com[b, 5] = bia[b, 1] - co * w * w * s
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _point_force(Q, pts, px, py, nang, fx, fy):
     """Add the generalised force of a world force (fx, fy) at (px, py) moved by the first
     ``nang`` angle coordinates (psi, q_1, ...)."""
@@ -138,7 +138,7 @@ def _point_force(Q, pts, px, py, nang, fx, fy):
         Q[2 + i] += rx * fy - ry * fx
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
     """Normal resistive force and moment on body b; segments are sorted by body and body b's
     start at row k0. Returns (F, T, next k0)."""
@@ -179,7 +179,7 @@ def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
     return F, T, k
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext_force, work,
           applied, full):
     """Solve the free accelerations in place in ``qdd`` (known entries kept) and write the
@@ -366,7 +366,7 @@ def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext
             applied[i] = s
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _ramp(x0, x1, xd0, s, e, tau):
     """Critically damped ramp: value, rate, acceleration (see caranx.swim.gait)."""
     A = x0 - x1
@@ -377,7 +377,7 @@ def _ramp(x0, x1, xd0, s, e, tau):
     return x, xd, xdd
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def gait_eval(t, g, cr, ci, N, q, qd, qdd):
     """Joint reference at time t into q[3:], qd[3:], qdd[3:] (see caranx.swim.gait)."""
     tau = g[G_TAU]
@@ -415,7 +415,7 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
         qdd[3 + j] += bdd
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
            ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied, mdiag, hdt,
            full, smodel, sparams, sstate):
@@ -483,7 +483,7 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
         dx[n + i] = qdd[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, ci, servo,
         bodies, segs, sc, ext_body, ext_loc, ext_force, max_abs,
         rec_t, rec_x, rec_qdd, rec_applied, rec_tau, smodel, sparams, sstate):
@@ -609,7 +609,7 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, ext_loc,
                ext_force, smodel, sparams, sstate):
     """One state derivative (for the adaptive integrator and the tests)."""
