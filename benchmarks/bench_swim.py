@@ -25,12 +25,12 @@ import time
 import numpy as np
 
 
-def _best(fn, repeat: int) -> float:
+def _best(fn, repeat: int, clock=time.perf_counter) -> float:
     best = math.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
 
 
@@ -48,6 +48,7 @@ def bench_single(duration: float = 10.0, repeat: int = 5) -> dict[str, float]:
             sim.advance(duration)
 
         out[mode] = _best(run, repeat)
+        out[mode + "_cpu"] = _best(run, repeat, time.process_time)
     return out
 
 
@@ -63,10 +64,12 @@ def bench_batch(n: int = 1000, duration: float = 10.0) -> dict[str, float]:
     t0 = time.perf_counter()
     designs = [d.with_overrides(f=float(f), c1=float(c)) for f, c in zip(fs, c1s, strict=True)]
     t1 = time.perf_counter()
+    c1 = time.process_time()
     res = simulate_batch(designs, duration, record_dt=0.1)
     t2 = time.perf_counter()
+    cpu = time.process_time() - c1
     assert np.all(res.status == -1)
-    return {"designs_s": t1 - t0, "total_s": t2 - t0, "batch_s": t2 - t1,
+    return {"designs_s": t1 - t0, "total_s": t2 - t0, "batch_s": t2 - t1, "cpu_s": cpu,
             "speed_min": float(res.mean_speed_mps(5.0).min()),
             "speed_max": float(res.mean_speed_mps(5.0).max())}
 
@@ -130,7 +133,7 @@ def bench_mujoco(duration: float = 10.0, repeat: int = 5) -> dict[str, float] | 
     d = get_preset("paper")
     model = mujoco.MjModel.from_xml_string(_mujoco_xml(d))
     data = mujoco.MjData(model)
-    nstep = int(round(duration / model.opt.timestep))
+    nstep = round(duration / model.opt.timestep)
     t = np.arange(nstep) * model.opt.timestep
     ctrl = joint_table(d).at(t)[0]  # (nstep, 4) rad
     # caranx's joint angle is a rotation about +z of a frame with x backwards: the same as
@@ -166,12 +169,14 @@ def main() -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}")
     single = bench_single()
-    for mode, s in single.items():
-        print(f"caranx {mode:10s} 10 s at 1 ms (euler): {s * 1e3:7.2f} ms  = {10 / s:6.0f}x "
-              "real time")
+    for mode in ("prescribed", "actuated"):
+        s, c = single[mode], single[mode + "_cpu"]
+        print(f"caranx {mode:10s} 10 s at 1 ms (euler): {s * 1e3:7.2f} ms wall = {10 / s:5.0f}x "
+              f"real time; {c * 1e3:7.2f} ms CPU = {10 / c:5.0f}x")
     b = bench_batch(n)
     print(f"caranx batch {n} gaits x 10 s: {b['batch_s']:.2f} s simulation + "
-          f"{b['designs_s']:.2f} s set-up = {b['total_s']:.2f} s "
+          f"{b['designs_s']:.2f} s set-up = {b['total_s']:.2f} s wall, "
+          f"{b['cpu_s']:.2f} s CPU (all threads) "
           f"(speeds {b['speed_min']:.3f}-{b['speed_max']:.3f} m/s)")
     mj = bench_mujoco()
     if mj is None:
@@ -181,7 +186,8 @@ def main() -> None:
           f"{mj['loop_s'] * 1e3:.1f} ms ({10 / mj['loop_s']:.0f}x real time), rollout "
           f"{mj['rollout_s'] * 1e3:.1f} ms ({10 / mj['rollout_s']:.0f}x); swam to "
           f"x = {mj['x_end_m']:.3f} m")
-    for mode, s in single.items():
+    for mode in ("prescribed", "actuated"):
+        s = single[mode]
         print(f"ratio MuJoCo / caranx ({mode}): loop {mj['loop_s'] / s:.2f}, rollout "
               f"{mj['rollout_s'] / s:.2f}")
 
