@@ -275,3 +275,75 @@ def test_step_size_convergence(paper, mode):
     assert errs[0] > errs[1] > errs[2]
     assert 1.5 < errs[0] / errs[1] < 2.7 and 1.5 < errs[1] / errs[2] < 2.7
     assert errs[1] < 2e-3  # 1 ms: within 2 mm of the reference after 2 s
+
+
+def _plate_fish():
+    from caranx.design import Link
+
+    base = get_preset("paper").fish
+    plate = Link(length_m=0.08, mass_kg=0.05, depth_m=0.06, depth_aft_m=0.06)
+    return dataclasses.replace(base, links=(plate, plate),
+                               caudal_fin=dataclasses.replace(base.caudal_fin, chord_m=0.02),
+                               servos=base.servos[:2])
+
+
+def test_resistive_drag_of_a_spinning_plate_link_matches_closed_form():
+    """A plate link (depth h, half-length a) spinning at omega about its centre:
+    no net force, moment -1/4 rho C_d h omega |omega| a^4 (w changes sign mid-link)."""
+    from caranx.swim.model import _resistive_normal
+
+    fish = _plate_fish()
+    p = swim_params(fish, "resistive")
+    h, a = 0.06, 0.04
+    rho, cd = fish.hydro.rho_kg_m3, fish.hydro.cd_normal
+    for omega in (3.0, -7.0):
+        F, T = _resistive_normal(p, 1, 0.0, omega)
+        assert abs(F) < 1e-12
+        assert math.isclose(T, -0.25 * rho * cd * h * omega * abs(omega) * a**4, rel_tol=1e-12)
+    # off-centre rotation (root inside the link): against scipy quadrature
+    from scipy.integrate import quad
+
+    wc, omega = 0.05, 4.0
+    F, T = _resistive_normal(p, 1, wc, omega)
+    dens = lambda x: -0.5 * rho * cd * h * abs(wc + omega * x) * (wc + omega * x)  # noqa: E731
+    assert math.isclose(F, quad(dens, -a, a, points=[-wc / omega])[0], rel_tol=1e-10)
+    assert math.isclose(T, quad(lambda x: x * dens(x), -a, a, points=[-wc / omega])[0],
+                        rel_tol=1e-10)
+
+
+def test_resistive_and_paper_drag_of_a_straight_fish_in_translation(paper):
+    """Sideways at V: -1/2 rho C_d V|V| int h ds; along the axis at U: -1/2 rho C_f U|U| int P;
+    the paper's model: -1/2 C_d rho S_j V|V| on each link plus the lumped head drag."""
+    from caranx.swim.model import body_forces, kinematics
+
+    fish = paper.fish
+    rho, hy = fish.hydro.rho_kg_m3, fish.hydro
+    q = np.zeros(7)
+    for name in ("resistive", "paper"):
+        p = swim_params(fish, name)
+        side = np.zeros(7)
+        side[1] = 0.2  # world +y: the fish's left, normal to the body
+        bf = body_forces(p, kinematics(p, q, side))
+        Fy = bf.resistive_force.sum(axis=0)[1]
+        if name == "resistive":
+            expect = -0.5 * rho * hy.cd_normal * 0.2**2 * p.geometry.side_area.sum()
+        else:
+            expect = (-0.5 * rho * hy.cd_normal * 0.2**2 * p.geometry.side_area[1:].sum()
+                      - 0.5 * rho * hy.cd_lumped * hy.lumped_area_m2 * 0.2**2)
+        assert math.isclose(Fy, expect, rel_tol=1e-12)
+    p = swim_params(fish, "resistive")
+    fwd = np.zeros(7)
+    fwd[0] = 0.5
+    bf = body_forces(p, kinematics(p, q, fwd))
+    expect = -0.5 * rho * hy.cf_tangential * 0.5**2 * p.geometry.perimeter_int.sum()
+    assert math.isclose(bf.resistive_force.sum(axis=0)[0], expect, rel_tol=1e-12)
+    assert abs(bf.resistive_force.sum(axis=0)[1]) < 1e-15
+
+
+def test_section_perimeter():
+    from caranx.swim.geometry import ellipse_perimeter
+
+    assert math.isclose(float(ellipse_perimeter(0.1, 0.1)), math.pi * 0.1, rel_tol=1e-12)
+    assert math.isclose(float(ellipse_perimeter(0.1, 0.0)), 0.2, rel_tol=1e-3)  # a flat plate
+    # a 2:1 ellipse, semi-axes 0.1 m and 0.05 m: perimeter 0.484422 m (elliptic integral)
+    assert math.isclose(float(ellipse_perimeter(0.2, 0.1)), 0.4844224, rel_tol=1e-6)
