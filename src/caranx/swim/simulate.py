@@ -43,7 +43,7 @@ SciPy's DOP853 on the same right-hand side (reference runs).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -415,7 +415,7 @@ def _gait_reference(sim: SwimSimulator, t: float) -> tuple[np.ndarray, np.ndarra
     return q[3:], qd[3:], qdd[3:]
 
 
-def _make_result(sim: SwimSimulator | _AdaptiveRun, t, x, qdd, app, tau) -> SwimResult:
+def _make_result(sim: SwimSimulator, t, x, qdd, app, tau) -> SwimResult:
     n = sim.params.n_dof
     opts = sim.options
     joint_tau = app[:, 3:] if opts.mode == "prescribed" else tau[:, 3:]
@@ -430,18 +430,6 @@ def _make_result(sim: SwimSimulator | _AdaptiveRun, t, x, qdd, app, tau) -> Swim
         options=opts,
         fluid_name=sim.params.fluid.name,
     )
-
-
-@dataclass
-class _AdaptiveRun:
-    design: Design
-    options: SwimOptions
-    params: SwimParams
-    shape: GaitShape
-    _ramp: GaitRamp
-    _servo: np.ndarray
-    _free: np.ndarray
-    _K: Any = field(default=None)
 
 
 def simulate_swim(
