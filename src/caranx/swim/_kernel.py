@@ -392,6 +392,7 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
     c1 = math.cos(ang)
     s1 = math.sin(ang)
     H = cr.shape[0]
+    # Theta, dTheta/dphi and d2Theta/dphi2 per joint (in q, qd, qdd), then the chain rule
     for j in range(N):
         q[3 + j] = 0.0
         qd[3 + j] = 0.0
@@ -402,12 +403,17 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
         wh = 2.0 * math.pi * h
         for j in range(N):
             th = cr[h, j] * ch - ci[h, j] * sh
-            dth = wh * (-cr[h, j] * sh - ci[h, j] * ch)
-            ddth = -wh * wh * th
-            q[3 + j] += a * th
-            qd[3 + j] += ad * th + a * dth * f
-            qdd[3 + j] += add * th + 2.0 * ad * dth * f + a * (ddth * f * f + dth * fdot)
+            q[3 + j] += th
+            qd[3 + j] += wh * (-cr[h, j] * sh - ci[h, j] * ch)
+            qdd[3 + j] -= wh * wh * th
         ch, sh = ch * c1 - sh * s1, sh * c1 + ch * s1
+    for j in range(N):
+        th = q[3 + j]
+        dth = qd[3 + j]
+        ddth = qdd[3 + j]
+        q[3 + j] = a * th
+        qd[3 + j] = ad * th + a * dth * f
+        qdd[3 + j] = add * th + 2.0 * ad * dth * f + a * (ddth * f * f + dth * fdot)
     for j in range(N):
         b, bd, bdd = _ramp(g[G_HEAD + j], g[G_HEAD + N + j], g[G_HEAD + 2 * N + j], s, e, tau)
         q[3 + j] += b
