@@ -48,6 +48,9 @@ def test_swim_actuated_text(run_cli):
     code, out, _ = run_cli("swim", "--duration", "4", "--mode", "actuated", "--fluid", "resistive")
     assert code == 0
     assert "speed" in out and "Strouhal" in out and "actuated" in out
+    code, out, _ = run_cli("swim", "--duration", "4", "--mode", "actuated", "--servo", "pid",
+                           "--format", "json")
+    assert code == 0 and json.loads(out)["servo"] == "pid"
 
 
 def test_swim_errors_are_one_line(run_cli):

@@ -177,6 +177,9 @@ def test_options_are_validated(paper):
         ({"dt": 1e-3, "record_dt": 0.0015}, "record_dt"),
         ({"fluid": "air"}, "fluid"),
         ({"source": "spline"}, "source"),
+        ({"servo": "stepper"}, "servo"),
+        ({"mode": "actuated", "method": "adaptive"}, "adaptive"),
+        ({"mode": "actuated", "servo": "pid", "pid_kp": -1.0}, "kp"),
     ):
         with pytest.raises(ParameterError, match=match):
             simulate_swim(paper, 0.1, **kwargs)
@@ -202,10 +205,12 @@ def test_divergence_raises_with_time_and_state(paper):
 @pytest.mark.parametrize("n_links", [1, 2, 7])
 def test_any_number_of_links_swims(n_links):
     d = get_preset("paper").with_overrides(links_m=[0.25 / n_links] * n_links)
-    for mode in ("prescribed", "actuated"):
-        res = simulate_swim(d, 3.0, mode=mode)
+    for mode, servo in (("prescribed", "hobby"), ("actuated", "hobby"), ("actuated", "pd"),
+                        ("actuated", "pid")):
+        res = simulate_swim(d, 3.0, mode=mode, servo=servo)
         assert res.q.shape[1] == 3 + n_links and res.joint_torque.shape[1] == n_links
         assert np.all(np.isfinite(res.q))
+        assert res.metrics(settle_s=1.0).speed_mps > 0
 
 
 def test_actuated_servos_track_the_gait(paper):

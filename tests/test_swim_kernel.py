@@ -267,3 +267,46 @@ def test_actuated_hobby_servo_equals_issue3_servo_model_on_the_reference(paper):
     assert np.allclose(out[:, :7], res.q, atol=1e-10)
     assert np.allclose(out[:, 7:], res.qd, atol=1e-8)
     assert np.max(np.abs(res.joint_torque)) > 0.05  # the servos did work
+
+
+def test_actuated_pid_equals_issue3_pid_class_on_the_reference(paper):
+    """Actuated mode with the PID: the kernel equals a plain loop of issue 3's PID class
+    (one tick per step, output through the motor envelope) over the reference equations."""
+    from caranx.control.pid import PID
+    from caranx.control.servo import torque_envelope
+    from caranx.swim.simulate import SwimSimulator
+
+    dt, steps = 2e-4, 400
+    sim = SwimSimulator(paper, mode="actuated", servo="pid", method="rk4", dt=dt,
+                        record_dt=dt * 40)
+    x = sim.x
+    sim.advance(dt * steps)
+    res = sim.result()
+    o = sim.options
+    p, shape, ramp = sim.params, sim.shape, sim._ramp
+    ts = np.array([s.torque_limit_nm for s in paper.fish.servos])
+    pid = PID(o.pid_kp, o.pid_ki, o.pid_kd, dt=dt, tf=o.pid_tf, u_min=-ts, u_max=ts,
+              n_joints=4)
+    free = np.ones(7, dtype=bool)
+
+    def f(xx, u):
+        tau = np.zeros(7)
+        tau[3:] = torque_envelope(u, xx[10:], paper.fish.servos)
+        qdd, _ = model.solve_accelerations(p, xx[:7], xx[7:], np.zeros(7), free, tau)
+        return np.concatenate([xx[7:], qdd])
+
+    out = [x.copy()]
+    for k in range(steps):
+        qr, qdr, qddr = np.zeros(7), np.zeros(7), np.zeros(7)
+        K.gait_eval(k * dt, ramp.pack(), shape.cr, shape.ci, 4, qr, qdr, qddr)
+        u = pid.step(qr[3:] - x[3:7])
+        k1 = f(x, u)
+        k2 = f(x + dt / 2 * k1, u)
+        k3 = f(x + dt / 2 * k2, u)
+        k4 = f(x + dt * k3, u)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if (k + 1) % 40 == 0:
+            out.append(x.copy())
+    out = np.array(out)
+    assert np.allclose(out[:, :7], res.q, atol=1e-10)
+    assert np.allclose(out[:, 7:], res.qd, atol=1e-8)

@@ -21,6 +21,9 @@ def swim(
     mode: Annotated[
         str, typer.Option("--mode", help="prescribed (joints follow the gait) or actuated.")
     ] = "prescribed",
+    servo: Annotated[
+        str, typer.Option("--servo", help="Actuated joints: hobby (servo model), pd or pid.")
+    ] = "hobby",
     fluid: Annotated[
         str, typer.Option("--fluid", help="none, paper, resistive, reactive or lighthill.")
     ] = "lighthill",
@@ -46,11 +49,12 @@ def swim(
 
     check_format(format, ("text", "json"))
     res = simulate_swim(design, duration, mode=mode, fluid=fluid, head_drag=head_drag, dt=dt,
-                        method=integrator, source=source)
+                        method=integrator, source=source, servo=servo)
     m = res.metrics()
     data: dict[str, Any] = {
         "design": design_label,
         "mode": mode,
+        "servo": servo if mode == "actuated" else None,
         "fluid": res.fluid_name,
         "duration_s": duration,
         "dt_s": dt,

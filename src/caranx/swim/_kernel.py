@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from caranx.control.pid import pid_kernel as _pid_lazy
 from caranx.control.servo import servo_kernel as _servo_lazy
 from caranx.swim._kernel_layout import (
     G_A0,
@@ -60,6 +61,8 @@ from caranx.swim.params import (
 
 #: issue 3's hobby-servo tick (50 Hz latched command, position loop, torque-speed envelope)
 _servo_tick = _servo_lazy.compiled
+#: issue 3's discrete PID tick (filtered derivative, clamping anti-windup, saturation)
+_pid_tick = _pid_lazy.compiled
 
 # Re-association and contraction only: no "no-NaN" assumption, so divergence checks survive.
 _FAST = {"contract", "reassoc", "arcp"}
@@ -435,7 +438,12 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
 
     ``smodel`` 0: the PD servo of ``servo``; 1: issue 3's hobby servo, whose duty was latched
     by :func:`caranx.control.servo.servo_kernel` at the step's start (``sstate[:, 3]``):
-    ``tau = clip(ts duty - ts qd / w0, -ts, ts)`` with its back-EMF damping implicit."""
+    ``tau = clip(ts duty - ts qd / w0, -ts, ts)`` with its back-EMF damping implicit;
+    2: issue 3's PID (:func:`caranx.control.pid.pid_kernel`), ticked at the step's start on
+    the angle error, its output (``sstate[:, 8]``) held and clipped to the motor's
+    torque-speed envelope. Servo arrays: ``sparams`` (N, 20) = servo_params_array (14
+    columns) then pid_gains_array (6); ``sstate`` (N, 9) = servo memory (4), PID memory (4),
+    held PID torque (1)."""
     n = x.shape[0] // 2
     N = n - 3
     if tref[0] != t:  # the reference is cached for the last time it was evaluated at
@@ -452,6 +460,13 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
             q[j] = qref[j]
             qd[j] = qdref[j]
             qdd[j] = qddref[j]
+    elif smodel == 2:
+        for j in range(N):  # PID torque held since the step's tick, through the motor envelope
+            ts = sparams[j, 12]
+            r = qd[3 + j] / sparams[j, 13]
+            hi = min(ts, ts * (1.0 - r))
+            lo = max(-ts, -ts * (1.0 + r))
+            tau[3 + j] = min(max(sstate[j, 8], lo), hi)
     elif smodel == 1:
         for j in range(N):
             ts = sparams[j, 12]
@@ -497,9 +512,10 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     ``step0 dt``); record at the global steps that are multiples of ``rec_every`` (the
     chunk's first state only when ``skip_first`` is 0). Returns the status code.
 
-    With the hobby servo (``smodel == 1``) the servo is ticked once at the start of every
-    step with the gait's angle as its command; ``sstate`` (N, 4) is its memory, updated in
-    place."""
+    With the hobby servo (``smodel == 1``) the servo is ticked at the start of a step when a
+    frame or loop tick is due, with the gait's angle as its command; with the PID
+    (``smodel == 2``) the PID is ticked at the start of every step (its sample period is dt).
+    ``sstate`` (see :func:`_deriv`) is their memory, updated in place."""
     n = x.shape[0] // 2
     work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
             np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
@@ -517,6 +533,7 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     tau = np.zeros(n)
     mdiag = np.zeros(n)
     sout = np.zeros(n - 3)
+    err = np.zeros(n - 3)
     tref = np.full(1, np.nan)
     irec = 0
     t = step0 * dt
@@ -537,6 +554,16 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
             irec += 1
         if step == nsteps:
             break
+        if mode == 1 and smodel == 2:
+            if tref[0] != t:
+                gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+                tref[0] = t
+            for j in range(n - 3):
+                ref = min(max(qref[3 + j], sparams[j, 8]), sparams[j, 9])
+                err[j] = ref - x[3 + j]
+            _pid_tick(sstate[:, 4:8], sparams[:, 14:20], err, dt, sout)
+            for j in range(n - 3):
+                sstate[j, 8] = sout[j]
         if mode == 1 and smodel == 1:
             due = False  # the tick changes the servo's memory only when a frame or loop is due
             for j in range(n - 3):
@@ -546,7 +573,8 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
                 if tref[0] != t:
                     gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
                     tref[0] = t
-                _servo_tick(sstate, sparams, t, x[3:n], x[n + 3 :], qref[3:], sout)
+                _servo_tick(sstate[:, :4], sparams[:, :14], t, x[3:n], x[n + 3 :], qref[3:],
+                            sout)
         if method == 0:
             _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                    ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,

@@ -34,7 +34,9 @@ all 3 + N coordinates are integrated). Servo models in actuated mode (``servo``)
 sent as a pulse at the servo's frame rate, quantised and latched, its own position loop with
 dead band, and the DC motor's stall torque and back-EMF speed limit), ticked once per step;
 ``"pd"`` is a continuous PD loop (``servo_kp``, ``servo_kd``) on the gait reference with the
-same torque-speed envelope and angle range.
+same torque-speed envelope and angle range; ``"pid"`` is issue 3's discrete PID per joint
+(:mod:`caranx.control.pid`, the paper's joint controller) sampled every step, its torque
+clipped to the stall torque and the motor's torque-speed envelope.
 
 Fixed-step integrators (``method``): ``"euler"`` (semi-implicit, one evaluation per step; the
 default for controller-in-the-loop runs), ``"heun"`` (RK2) and ``"rk4"``; ``"adaptive"`` runs
@@ -68,7 +70,7 @@ __all__ = [
 ]
 
 MODES = ("prescribed", "actuated")
-SERVO_MODELS = ("hobby", "pd")
+SERVO_MODELS = ("hobby", "pd", "pid")
 METHODS = {"euler": 0, "heun": 1, "rk4": 2}
 HEAD_COORDS = ("x", "y", "psi")
 
@@ -98,10 +100,13 @@ class SwimOptions:
     hold : tuple of str
         Head coordinates held at their initial velocity (``"x"``, ``"y"``, ``"psi"``): e.g.
         ``("y", "psi")`` holds sway and yaw; ``("x", "y", "psi")`` tows the fish.
-    servo : {"hobby", "pd"}
+    servo : {"hobby", "pd", "pid"}
         Servo model in actuated mode (see the module docstring).
     servo_kp, servo_kd : float
         Gains of the ``"pd"`` servo (N m/rad, N m s/rad).
+    pid_kp, pid_ki, pid_kd, pid_tf : float
+        Gains of the ``"pid"`` joint controller (N m/rad, N m/(rad s), N m s/rad) and its
+        derivative filter time constant (s); sampled every step dt.
     rho : float or None
         Water density override (kg/m^3).
     max_abs : float
@@ -123,6 +128,10 @@ class SwimOptions:
     servo: str = "hobby"
     servo_kp: float = 8.0
     servo_kd: float = 0.08
+    pid_kp: float = 4.0
+    pid_ki: float = 2.0
+    pid_kd: float = 0.02
+    pid_tf: float = 0.005
     rho: float | None = None
     max_abs: float = 1e6
     rtol: float = 1e-9
@@ -144,10 +153,10 @@ class SwimOptions:
             v.choice("hold", h, HEAD_COORDS)
         object.__setattr__(self, "hold", tuple(self.hold))
         v.choice("servo", self.servo, SERVO_MODELS)
-        if self.method == "adaptive" and self.mode == "actuated" and self.servo == "hobby":
+        if self.method == "adaptive" and self.mode == "actuated" and self.servo != "pd":
             raise v.ParameterError(
-                "method 'adaptive' cannot run the hobby servo (a sampled controller); use "
-                "servo='pd' or a fixed-step method")
+                f"method 'adaptive' cannot run the {self.servo} servo (a sampled controller); "
+                "use servo='pd' or a fixed-step method")
         v.positive("servo_kp", self.servo_kp, "N m/rad")
         v.non_negative("servo_kd", self.servo_kd, "N m s/rad")
         v.positive("max_abs", self.max_abs)
@@ -197,12 +206,19 @@ def _servo_table(design: Design, opts: SwimOptions) -> np.ndarray:
 
 
 def _hobby_servo(design: Design, opts: SwimOptions) -> tuple[int, np.ndarray, np.ndarray]:
-    """Kernel arrays of issue 3's servo model (parameters and a reset memory)."""
+    """Kernel arrays of issue 3's servo model and PID: parameters (N, 20) and memory (N, 9)."""
+    from caranx.control.pid import pid_gains_array, pid_new_state
     from caranx.control.servo import servo_new_state, servo_params_array
 
-    smodel = 1 if (opts.mode == "actuated" and opts.servo == "hobby") else 0
-    return (smodel, servo_params_array(design.fish.servos),
-            servo_new_state(design.fish.n_links))
+    smodel = {"pd": 0, "hobby": 1, "pid": 2}[opts.servo] if opts.mode == "actuated" else 0
+    n = design.fish.n_links
+    ts = np.array([s.torque_limit_nm for s in design.fish.servos])
+    gains = pid_gains_array(opts.pid_kp, opts.pid_ki, opts.pid_kd, opts.pid_tf, -ts, ts,
+                            n_joints=n)
+    params = np.ascontiguousarray(np.hstack([servo_params_array(design.fish.servos), gains]))
+    state = np.ascontiguousarray(np.hstack([servo_new_state(n), pid_new_state(n),
+                                            np.zeros((n, 1))]))
+    return smodel, params, state
 
 
 def _free_mask(n_links: int, opts: SwimOptions) -> np.ndarray:
