@@ -246,3 +246,22 @@ def test_docstring_examples_run(module):
 
     res = doctest.testmod(importlib.import_module(module))
     assert res.attempted > 0 and res.failed == 0
+
+
+def test_window_and_motion_for_the_animations(paper):
+    res = simulate_swim(paper, 3.0, record_dt=0.02)
+    w = res.window(2.0)
+    assert w.t[0] == pytest.approx(2.0) and w.t[-1] == pytest.approx(3.0)
+    assert np.array_equal(w.points_world, res.points_world[res.t >= 2.0 - 1e-12])
+    motion = w.to_motion()
+    assert motion.q.shape == (w.t.size, 4) and motion.link_forces.shape == (w.t.size, 4, 2)
+    # world-frame link forces: their sum plus the head's equals the total fluid force
+    from caranx.swim.model import body_forces, kinematics
+
+    p = swim_params(paper.fish)
+    i = 7
+    bf = body_forces(p, kinematics(p, w.q[i], w.qd[i]), w.qdd[i])
+    links = (bf.reactive_force + bf.resistive_force)[1:]
+    assert np.allclose(motion.link_forces[i], links, atol=1e-12)
+    with pytest.raises(ParameterError, match="window"):
+        res.window(5.0)

@@ -18,6 +18,8 @@ def _swim_speed(ctx: ReproduceContext) -> None:
     freqs = [0.5, 1.0, 2.0] if ctx.quick else [0.5, 0.75, 1.0, 1.25, 1.5, 2.0]
     res = simulate_swim(d, duration)
     m = res.metrics()
+    # the animations step (steps_visual) shows the last periods of this run, forces included
+    ctx.data["swim_motion"] = res.window(max(0.0, duration - 4.0 / d.gait.wave.f)).to_motion()
     files = [ctx.save_figure("figures/swim_path.png", plot_path(res)),
              ctx.save_figure("figures/swim_speed.png", plot_speed(res))]
     study = speed_vs_frequency(d, freqs, duration_s=duration)

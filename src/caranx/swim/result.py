@@ -85,6 +85,37 @@ class SwimResult:
         """Mechanical power delivered by the joints, ``sum_j tau_j qd_j``, shape (n_t,), W."""
         return np.sum(self.joint_torque * self.qd[:, 3:], axis=1)
 
+    def window(self, start_s: float, end_s: float | None = None) -> SwimResult:
+        """The samples with ``start_s <= t <= end_s`` as a new result (same inputs)."""
+        end = self.t[-1] if end_s is None else end_s
+        sel = (self.t >= start_s - 1e-12) & (self.t <= end + 1e-12)
+        if not np.any(sel):
+            from caranx.errors import ParameterError
+
+            raise ParameterError(
+                f"window [{start_s:g}, {end:g}] s holds no sample of the run "
+                f"[{self.t[0]:g}, {self.t[-1]:g}] s")
+        return SwimResult(self.t[sel], self.q[sel], self.qd[sel], self.qdd[sel],
+                          self.joint_torque[sel], self.head_applied[sel], self.design,
+                          self.options, self.fluid_name)
+
+    def to_motion(self, *, with_forces: bool = True, label: str | None = None) -> Any:
+        """A :class:`caranx.viz.animate.SwimMotion` of the run, with the fluid force on each
+        link (reactive + resistive, world frame) when ``with_forces``."""
+        from caranx.viz.animate import SwimMotion
+
+        forces = None
+        if with_forces:
+            from caranx.swim.metrics import force_series
+
+            fs = force_series(self)
+            total = (fs.link_reactive_n + fs.link_resistive_n)[:, 1:]  # links only, head frame
+            c, s_ = np.cos(self.q[:, 2])[:, None], np.sin(self.q[:, 2])[:, None]
+            forces = np.stack([c * total[..., 0] - s_ * total[..., 1],
+                               s_ * total[..., 0] + c * total[..., 1]], axis=-1)
+        return SwimMotion(self.t, self.q[:, :3], self.q[:, 3:], forces,
+                          label or f"free swimming ({self.fluid_name}, {self.options.mode})")
+
     def metrics(self, **kwargs: Any) -> SwimMetrics:
         """Run metrics (see :func:`caranx.swim.metrics.swim_metrics`)."""
         from caranx.swim.metrics import swim_metrics
