@@ -225,6 +225,7 @@ def test_actuated_servos_track_the_gait(paper):
     assert res.metrics().speed_mps > 0.1
 
 
+@pytest.mark.slow  # compiling the parallel kernel takes ~10 s on a cold cache
 def test_batch_equals_single_runs(paper):
     designs = [paper.with_overrides(f=f) for f in (0.8, 1.0, 1.4)]
     batch = simulate_batch(designs, 3.0, record_dt=0.05)
