@@ -1,0 +1,601 @@
+"""What the fish decides to do: one Behaviour interface, autonomous and remote control.
+
+A behaviour turns :class:`~caranx.world.sensors.SensorReading` s into a :class:`GaitCommand`
+(speed level = tail-beat frequency scale, amplitude scale, turn, stop, pectoral fins) and a
+list of :class:`Event` s. It sees only what the fish's own sensors see: the IR ranges, the IMU
+yaw and its odometry estimate; never the world.
+
+* :class:`Autonomous` — cruise straight; when an IR sensor sees something within range, turn
+  away from it with a biased gait (away from the side that reads nearer; the direction is kept
+  until everything reads clear for ``clear_time_s``), then resume; when both sides read close,
+  or a turn has gone on for ``stuck_time_s``, escape the corner with a hard, slow turn held for
+  ``escape_time_s``.
+* :class:`RemoteControl` — commands from a :class:`CommandTimeline` (a file) or a
+  :class:`LiveCommands` stream (pushed from code): ``forward``, ``left``, ``right``, ``stop``,
+  ``faster``, ``slower``, ``pectoral <deg>``, ``heading <deg>`` (turn to this direction, by the
+  :class:`HeadingController`). Every turn passes through the :class:`Interlock`: a turn towards
+  a side on which an obstacle is sensed is held back (event ``turn_held``) until the obstacle
+  has been passed, then carried out (event ``turn_released``).
+
+Turn sign: ``turn > 0`` turns the fish left (counter-clockwise, psi increasing), made by a
+*negative* joint bias (the tail bent to the left; positive joint angles bend it right).
+
+Examples
+--------
+>>> from caranx.world.sensors import SensorReading
+>>> il = Interlock(sides=(1, -1), pass_margin_m=0.25)
+>>> il.filter(SensorReading(0.0, (0.3, float("inf")), 0.0, 0.0), 1.0)[0]  # left is blocked
+0.0
+>>> il.filter(SensorReading(1.0, (float("inf"), float("inf")), 0.0, 0.6), 1.0)[0]  # passed
+1.0
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections import deque
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from caranx import _validate as v
+from caranx.errors import ParameterError
+from caranx.world.sensors import SensorReading, SensorSuite, wrap_angle
+
+__all__ = [
+    "BEHAVIOURS",
+    "COMMANDS",
+    "Autonomous",
+    "AutonomousParams",
+    "Behaviour",
+    "Command",
+    "CommandTimeline",
+    "Event",
+    "GaitCommand",
+    "HeadingController",
+    "Interlock",
+    "LiveCommands",
+    "RemoteControl",
+    "RemoteParams",
+    "load_commands",
+    "parse_commands",
+    "turn_bias_rad",
+]
+
+
+@dataclass(frozen=True)
+class GaitCommand:
+    """What the swimmer is told to do until the next command.
+
+    Attributes
+    ----------
+    speed : float
+        Tail-beat frequency as a multiple of the gait's own frequency (-), >= 0.
+    amplitude : float
+        Amplitude scale of the body wave (-), >= 0.
+    turn : float
+        In [-1, 1]: +1 turns left as hard as the behaviour allows, -1 right, 0 straight.
+    stop : bool
+        Tail held straight, no beating.
+    pectoral_rad : float
+        Pectoral fin angle (rad), + = leading edge up.
+    """
+
+    speed: float = 1.0
+    amplitude: float = 1.0
+    turn: float = 0.0
+    stop: bool = False
+    pectoral_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        v.non_negative("command.speed", self.speed)
+        v.non_negative("command.amplitude", self.amplitude)
+        v.in_range("command.turn", self.turn, -1.0, 1.0)
+        v.in_range("command.pectoral_rad", self.pectoral_rad, -math.pi / 2, math.pi / 2, "rad")
+
+
+def turn_bias_rad(turn: float, n_links: int, max_bias_rad: float) -> np.ndarray:
+    """Per-joint bias (rad), shape (n_links,), for a turn in [-1, 1].
+
+    The total bend ``-turn * max_bias_rad`` is shared equally by the joints (a left turn bends
+    the tail left, i.e. negative joint angles).
+    """
+    return np.full(n_links, -float(turn) * max_bias_rad / n_links)
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened: time (s), kind, and details (JSON-able)."""
+
+    t: float
+    kind: str
+    details: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"t": ..., "kind": ..., **details}``."""
+        return {"t": round(self.t, 6), "kind": self.kind, **self.details}
+
+
+class Behaviour(Protocol):
+    """The interface every behaviour has."""
+
+    name: str
+
+    def reset(self, suite: SensorSuite) -> None:
+        """Forget all memory; learn the sensor layout."""
+
+    def step(self, reading: SensorReading) -> tuple[GaitCommand, list[Event]]:
+        """The command for the coming control period and the events of this instant."""
+
+
+def _finite_min(values: Iterable[float]) -> float:
+    vals = [x for x in values if math.isfinite(x)]
+    return min(vals) if vals else math.inf
+
+
+def _side_ranges(sides: Sequence[int], ranges: Sequence[float]) -> tuple[float, float]:
+    """Nearest reading on the left (sides +1 or 0) and on the right (-1 or 0)."""
+    left = _finite_min(r for s, r in zip(sides, ranges, strict=True) if s >= 0)
+    right = _finite_min(r for s, r in zip(sides, ranges, strict=True) if s <= 0)
+    return left, right
+
+
+class Interlock:
+    """Holds back a turn towards a side on which an obstacle is sensed, until it is passed.
+
+    A side is blocked while a sensor on it (or a straight-ahead one) reads within
+    ``trigger_range_m``; after the last sighting it stays blocked until the fish's odometry
+    has advanced by the last range seen plus ``pass_margin_m`` (the obstacle is then behind the
+    sensor by ``pass_margin_m``, i.e. beside or behind the head).
+
+    Parameters
+    ----------
+    sides : sequence of int
+        Side of each IR sensor: +1 left, -1 right, 0 ahead.
+    pass_margin_m : float
+        How far behind the sensors an obstacle must be to count as passed (m).
+    trigger_range_m : float
+        Readings at or below this count as "obstacle sensed" (m); inf: any finite reading.
+    """
+
+    def __init__(
+        self, sides: Sequence[int], *, pass_margin_m: float, trigger_range_m: float = math.inf
+    ) -> None:
+        self.sides = tuple(int(s) for s in sides)
+        self.pass_margin_m = v.non_negative("pass_margin_m", pass_margin_m, "m")
+        self.trigger_range_m = float(trigger_range_m)
+        self._last_seen: dict[int, tuple[float, float]] = {}  # side -> (odometry, range)
+        self._holding = 0
+
+    def blocked(self, reading: SensorReading) -> dict[int, bool]:
+        """Update the memory with a reading; which sides (+1, -1) are blocked now."""
+        left, right = _side_ranges(self.sides, reading.ranges_m)
+        for side, r in ((1, left), (-1, right)):
+            if math.isfinite(r) and r <= self.trigger_range_m:
+                self._last_seen[side] = (reading.odometry_m, r)
+        out = {}
+        for side in (1, -1):
+            seen = self._last_seen.get(side)
+            out[side] = seen is not None and (
+                reading.odometry_m - seen[0] < seen[1] + self.pass_margin_m)
+            if seen is not None and not out[side]:
+                del self._last_seen[side]
+        return out
+
+    def filter(self, reading: SensorReading, turn: float) -> tuple[float, list[Event]]:
+        """The turn allowed (0 if held back) for a requested ``turn``, and events."""
+        blocked = self.blocked(reading)
+        want = int(np.sign(turn))
+        events: list[Event] = []
+        if want != 0 and blocked[want]:
+            if self._holding != want:
+                left, right = _side_ranges(self.sides, reading.ranges_m)
+                r = left if want > 0 else right
+                events.append(Event(reading.t, "turn_held", {
+                    "direction": "left" if want > 0 else "right",
+                    "range_m": None if not math.isfinite(r) else round(r, 4),
+                    "reason": "obstacle sensed on that side"}))
+            self._holding = want
+            return 0.0, events
+        if self._holding != 0:
+            if want == self._holding:
+                events.append(Event(reading.t, "turn_released", {
+                    "direction": "left" if want > 0 else "right",
+                    "reason": "obstacle passed"}))
+            self._holding = 0
+        return turn, events
+
+
+@dataclass(frozen=True)
+class HeadingController:
+    """Turn to a commanded heading: ``turn = clip(kp * wrap(target - yaw), -1, 1)``.
+
+    Parameters
+    ----------
+    kp_per_rad : float
+        Proportional gain (1/rad): the turn saturates beyond ``1 / kp_per_rad`` of error.
+    tolerance_rad : float
+        The heading counts as reached within this error (rad).
+    """
+
+    kp_per_rad: float = 2.0
+    tolerance_rad: float = math.radians(8.0)
+
+    def __post_init__(self) -> None:
+        v.positive("heading.kp_per_rad", self.kp_per_rad, "1/rad")
+        v.positive("heading.tolerance_rad", self.tolerance_rad, "rad")
+
+    def turn(self, target_rad: float, yaw_rad: float) -> float:
+        """The turn in [-1, 1] towards ``target_rad`` from ``yaw_rad``."""
+        err = float(wrap_angle(target_rad - yaw_rad))
+        return float(np.clip(self.kp_per_rad * err, -1.0, 1.0))
+
+    def reached(self, target_rad: float, yaw_rad: float) -> bool:
+        """Whether the heading error is within tolerance."""
+        return abs(float(wrap_angle(target_rad - yaw_rad))) <= self.tolerance_rad
+
+
+# ---------------------------------------------------------------------------- autonomous
+
+
+@dataclass(frozen=True)
+class AutonomousParams:
+    """Tuning of :class:`Autonomous` (see its docstring)."""
+
+    cruise_speed: float = 1.0
+    turn_speed: float = 0.8
+    turn_strength: float = 1.0
+    trigger_range_m: float = math.inf
+    clear_time_s: float = 0.8
+    corner_range_m: float = 0.22
+    stuck_time_s: float = 6.0
+    escape_time_s: float = 2.5
+    escape_speed: float = 0.6
+
+    def __post_init__(self) -> None:
+        for name in ("cruise_speed", "turn_speed", "escape_speed"):
+            v.positive(f"autonomous.{name}", getattr(self, name))
+        v.in_range("autonomous.turn_strength", self.turn_strength, 0.0, 1.0, closed=True)
+        if math.isfinite(self.trigger_range_m):
+            v.positive("autonomous.trigger_range_m", self.trigger_range_m, "m")
+        for name in ("clear_time_s", "stuck_time_s", "escape_time_s"):
+            v.non_negative(f"autonomous.{name}", getattr(self, name), "s")
+        v.non_negative("autonomous.corner_range_m", self.corner_range_m, "m")
+
+
+class Autonomous:
+    """Cruise, turn away from what the IR sensors see, escape corners (module docstring)."""
+
+    name = "autonomous"
+
+    def __init__(self, params: AutonomousParams | None = None) -> None:
+        self.params = params or AutonomousParams()
+        self.sides: tuple[int, ...] = ()
+        self.names: tuple[str, ...] = ()
+        self.reset(None)
+
+    def reset(self, suite: SensorSuite | None) -> None:
+        """Forget all memory; learn the sensor layout."""
+        if suite is not None:
+            self.sides = tuple(s.side for s in suite.ir)
+            self.names = suite.names
+        self.direction = 0  # current turn: +1 left, -1 right, 0 cruising
+        self.mode = "cruise"  # cruise | turn | escape
+        self._since = 0.0  # when the current mode began
+        self._clear_since: float | None = None
+        self._seen = [False] * len(self.sides)
+        self._last_direction = 1
+
+    def _choose(self, left: float, right: float) -> int:
+        if left < right:
+            return -1
+        if right < left:
+            return 1
+        return self._last_direction
+
+    def step(self, reading: SensorReading) -> tuple[GaitCommand, list[Event]]:
+        """See :class:`Behaviour`."""
+        p = self.params
+        t = reading.t
+        events: list[Event] = []
+        seen = [r <= p.trigger_range_m and math.isfinite(r) for r in reading.ranges_m]
+        for i, (now, before) in enumerate(zip(seen, self._seen, strict=True)):
+            if now and not before:
+                events.append(Event(t, "detection", {
+                    "sensor": self.names[i], "range_m": round(reading.ranges_m[i], 4)}))
+        self._seen = seen
+        left, right = _side_ranges(self.sides, [r if s else math.inf for r, s in
+                                                zip(reading.ranges_m, seen, strict=True)])
+        anything = any(seen)
+        if anything:
+            self._clear_since = None
+        elif self._clear_since is None:
+            self._clear_since = t
+
+        if self.mode == "escape":
+            if t - self._since >= p.escape_time_s:
+                self.mode, self._since = ("turn" if anything else "cruise"), t
+                events.append(Event(t, "escape_end", {}))
+                if self.mode == "cruise":
+                    events.append(Event(t, "turn_end", {}))
+                    self.direction = 0
+        elif anything and ((left <= p.corner_range_m and right <= p.corner_range_m)
+                           or (self.mode == "turn" and t - self._since >= p.stuck_time_s)):
+            if self.direction == 0:
+                self.direction = self._choose(left, right)
+            self.mode, self._since = "escape", t
+            events.append(Event(t, "escape_start", {
+                "direction": "left" if self.direction > 0 else "right",
+                "left_m": None if not math.isfinite(left) else round(left, 4),
+                "right_m": None if not math.isfinite(right) else round(right, 4)}))
+        elif self.mode == "cruise" and anything:
+            self.direction = self._choose(left, right)
+            self.mode, self._since = "turn", t
+            events.append(Event(t, "turn_start", {
+                "direction": "left" if self.direction > 0 else "right",
+                "reason": "obstacle sensed",
+                "left_m": None if not math.isfinite(left) else round(left, 4),
+                "right_m": None if not math.isfinite(right) else round(right, 4)}))
+        elif self.mode == "turn" and not anything and self._clear_since is not None and (
+                t - self._clear_since >= p.clear_time_s):
+            self.mode, self._since = "cruise", t
+            events.append(Event(t, "turn_end", {}))
+            self._last_direction = self.direction
+            self.direction = 0
+
+        if self.mode == "cruise":
+            cmd = GaitCommand(speed=p.cruise_speed)
+        elif self.mode == "turn":
+            cmd = GaitCommand(speed=p.turn_speed, turn=self.direction * p.turn_strength)
+        else:
+            cmd = GaitCommand(speed=p.escape_speed, turn=float(self.direction))
+        return cmd, events
+
+
+# ---------------------------------------------------------------------------- remote
+
+
+#: Remote-control commands and whether they take a value (degrees).
+COMMANDS: dict[str, bool] = {
+    "forward": False,
+    "left": False,
+    "right": False,
+    "stop": False,
+    "faster": False,
+    "slower": False,
+    "pectoral": True,
+    "heading": True,
+}
+
+
+@dataclass(frozen=True)
+class Command:
+    """One remote command at time ``t`` (s); ``value`` in degrees for pectoral / heading."""
+
+    t: float
+    name: str
+    value: float | None = None
+    line: int | None = None
+
+    def __post_init__(self) -> None:
+        where = f"line {self.line}: " if self.line is not None else ""
+        if self.name not in COMMANDS:
+            raise ParameterError(
+                f"{where}unknown command {self.name!r} (allowed: {', '.join(COMMANDS)})")
+        if COMMANDS[self.name] and self.value is None:
+            raise ParameterError(f"{where}command {self.name!r} needs a value in degrees")
+        if not COMMANDS[self.name] and self.value is not None:
+            raise ParameterError(f"{where}command {self.name!r} takes no value")
+        v.non_negative(f"{where}command time", self.t, "s")
+
+
+@dataclass(frozen=True)
+class CommandTimeline:
+    """Commands in time order (non-decreasing times)."""
+
+    commands: tuple[Command, ...]
+
+    def __post_init__(self) -> None:
+        cmds = tuple(self.commands)
+        for a, b in itertools.pairwise(cmds):
+            if b.t < a.t:
+                where = f"line {b.line}: " if b.line is not None else ""
+                raise ParameterError(
+                    f"{where}command time {b.t:g} s is before the previous command's "
+                    f"{a.t:g} s; times must not decrease")
+        object.__setattr__(self, "commands", cmds)
+
+    def source(self) -> LiveCommands:
+        """A fresh stream that releases these commands at their times."""
+        live = LiveCommands()
+        for c in self.commands:
+            live.push(c.name, c.value, t=c.t)
+        return live
+
+
+def parse_commands(text: str, *, where: str = "commands") -> CommandTimeline:
+    """Parse a command file: one ``<t_s> <command> [value_deg]`` per line, ``#`` comments.
+
+    Errors name the line: an unknown command, a missing or extra value, a bad number, times out
+    of order.
+    """
+    cmds = []
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.replace(",", " ").split()
+        try:
+            t = float(parts[0])
+        except ValueError:
+            raise ParameterError(
+                f"{where}: line {lineno}: the time must be a number in s, got {parts[0]!r}"
+            ) from None
+        if len(parts) < 2:
+            raise ParameterError(f"{where}: line {lineno}: a command must follow the time")
+        value = None
+        if len(parts) > 3:
+            raise ParameterError(f"{where}: line {lineno}: too many fields: {line!r}")
+        if len(parts) == 3:
+            try:
+                value = float(parts[2])
+            except ValueError:
+                raise ParameterError(
+                    f"{where}: line {lineno}: the value must be a number in deg, got "
+                    f"{parts[2]!r}") from None
+        try:
+            cmds.append(Command(t, parts[1].lower(), value, lineno))
+        except ParameterError as exc:
+            raise ParameterError(f"{where}: {exc}") from None
+    try:
+        return CommandTimeline(tuple(cmds))
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from None
+
+
+def load_commands(path: str | Path) -> CommandTimeline:
+    """Read a command file (see :func:`parse_commands`)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ParameterError(f"command file {str(p)!r} does not exist") from None
+    return parse_commands(text, where=str(p))
+
+
+class LiveCommands:
+    """A live stream of commands pushed from code; each is released at or after its time."""
+
+    def __init__(self) -> None:
+        self._queue: deque[Command] = deque()
+
+    def push(self, name: str, value: float | None = None, *, t: float = 0.0) -> None:
+        """Queue ``name`` (``value`` in degrees) to take effect at time ``t`` (default: now)."""
+        if self._queue and t < self._queue[-1].t:
+            raise ParameterError(
+                f"command time {t:g} s is before the last queued command's {self._queue[-1].t:g} s")
+        self._queue.append(Command(float(t), name, value))
+
+    def due(self, t: float) -> list[Command]:
+        """Commands whose time has come, removed from the queue."""
+        out = []
+        while self._queue and self._queue[0].t <= t + 1e-12:
+            out.append(self._queue.popleft())
+        return out
+
+
+@dataclass(frozen=True)
+class RemoteParams:
+    """Tuning of :class:`RemoteControl`.
+
+    ``speed_levels`` are the tail-beat frequency scales ``faster``/``slower`` step through,
+    starting at ``start_level``; ``pass_margin_m`` is the interlock's (m).
+    """
+
+    speed_levels: tuple[float, ...] = (0.5, 0.75, 1.0, 1.25, 1.5)
+    start_level: int = 2
+    turn_strength: float = 1.0
+    pass_margin_m: float = 0.25
+    heading: HeadingController = field(default_factory=HeadingController)
+    interlock: bool = True
+
+    def __post_init__(self) -> None:
+        levels = v.float_tuple("remote.speed_levels", self.speed_levels)
+        if not levels or any(x <= 0 for x in levels) or list(levels) != sorted(levels):
+            raise ParameterError(
+                f"remote.speed_levels must be positive and increasing, got {list(levels)}")
+        object.__setattr__(self, "speed_levels", levels)
+        v.integer("remote.start_level", self.start_level, minimum=0)
+        if self.start_level >= len(levels):
+            raise ParameterError(
+                f"remote.start_level must be < {len(levels)}, got {self.start_level}")
+        v.in_range("remote.turn_strength", self.turn_strength, 0.0, 1.0)
+        v.non_negative("remote.pass_margin_m", self.pass_margin_m, "m")
+
+
+class RemoteControl:
+    """Follow remote commands, with the obstacle interlock (module docstring)."""
+
+    name = "remote"
+
+    def __init__(
+        self, commands: CommandTimeline | LiveCommands, params: RemoteParams | None = None
+    ) -> None:
+        self.params = params or RemoteParams()
+        self._timeline = commands if isinstance(commands, CommandTimeline) else None
+        self.stream = commands.source() if isinstance(commands, CommandTimeline) else commands
+        self.interlock = Interlock((), pass_margin_m=self.params.pass_margin_m)
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self.level = self.params.start_level
+        self.stopped = False
+        self.turn_request = 0.0
+        self.target: float | None = None
+        self.pectoral_rad = 0.0
+
+    def reset(self, suite: SensorSuite | None) -> None:
+        """Forget all memory (a timeline is replayed from its start); learn the sensors."""
+        sides = tuple(s.side for s in suite.ir) if suite is not None else ()
+        self.interlock = Interlock(sides, pass_margin_m=self.params.pass_margin_m)
+        if self._timeline is not None:
+            self.stream = self._timeline.source()
+        self._reset_state()
+
+    def _apply(self, c: Command, t: float) -> Event:
+        if c.name == "forward":
+            self.stopped, self.turn_request, self.target = False, 0.0, None
+        elif c.name in ("left", "right"):
+            self.stopped, self.target = False, None
+            self.turn_request = self.params.turn_strength * (1.0 if c.name == "left" else -1.0)
+        elif c.name == "stop":
+            self.stopped, self.turn_request, self.target = True, 0.0, None
+        elif c.name == "faster":
+            self.level = min(self.level + 1, len(self.params.speed_levels) - 1)
+        elif c.name == "slower":
+            self.level = max(self.level - 1, 0)
+        elif c.name == "pectoral":
+            self.pectoral_rad = math.radians(float(np.clip(c.value, -90.0, 90.0)))
+        elif c.name == "heading":
+            self.stopped, self.turn_request = False, 0.0
+            self.target = math.radians(float(c.value))  # type: ignore[arg-type]
+        details: dict[str, Any] = {"command": c.name}
+        if c.value is not None:
+            details["value_deg"] = c.value
+        if c.name in ("faster", "slower"):
+            details["speed"] = self.params.speed_levels[self.level]
+        return Event(t, "command", details)
+
+    def step(self, reading: SensorReading) -> tuple[GaitCommand, list[Event]]:
+        """See :class:`Behaviour`."""
+        t = reading.t
+        events = [self._apply(c, t) for c in self.stream.due(t)]
+        turn = self.turn_request
+        if self.target is not None:
+            if self.params.heading.reached(self.target, reading.yaw_rad):
+                events.append(Event(t, "heading_reached", {
+                    "heading_deg": round(math.degrees(self.target), 3)}))
+                self.target = None
+                turn = 0.0
+            else:
+                turn = self.params.heading.turn(self.target, reading.yaw_rad)
+        if self.params.interlock:
+            turn, held = self.interlock.filter(reading, turn)
+            events.extend(held)
+        else:
+            self.interlock.blocked(reading)
+        cmd = GaitCommand(
+            speed=self.params.speed_levels[self.level],
+            turn=turn,
+            stop=self.stopped,
+            pectoral_rad=self.pectoral_rad,
+        )
+        return cmd, events
+
+
+#: Behaviours by the name ``caranx pool --mode`` uses.
+BEHAVIOURS: dict[str, type] = {"autonomous": Autonomous, "remote": RemoteControl}

@@ -1,0 +1,344 @@
+"""The pool world: walls, obstacles, the fish's start pose, its sensors and the camera.
+
+A :class:`World` is frozen data, described in a TOML file::
+
+    [pool]
+    length_m = 3.05          # x
+    width_m = 1.83           # y
+    depth_m = 0.56
+
+    [start]                  # the head's centre of mass and heading
+    x_m = 0.45
+    y_m = 0.6
+    heading_deg = 0.0
+
+    [[obstacles]]
+    name = "pillar"
+    kind = "circle"          # circle | box | polygon
+    x_m = 1.6
+    y_m = 1.2
+    radius_m = 0.1
+
+    [[obstacles]]
+    name = "brick"
+    kind = "box"
+    x_m = 2.3
+    y_m = 0.5
+    length_m = 0.3
+    width_m = 0.15
+    angle_deg = 30.0
+
+    [sensors]                # optional; default: caranx.world.sensors.default_sensor_suite
+    [[sensors.ir]]
+    name = "left"
+    x_m = 0.12
+    ...
+    [camera]                 # optional; caranx.world.camera.OverheadCamera fields
+
+Every key is checked: an unknown key, an obstacle outside the pool or overlapping another, or
+(given the fish) a fish placed inside an obstacle or a wall raises
+:class:`~caranx.errors.ParameterError` naming the key (``obstacles[2] ("brick")``). The default
+world, :func:`default_world`, is the paper's 305 x 183 x 56 cm pool with a few obstacles.
+
+Examples
+--------
+>>> w = default_world()
+>>> (w.pool.length_m, w.pool.width_m, w.pool.depth_m), len(w.obstacles) > 0
+((3.05, 1.83, 0.56), True)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomli_w
+
+from caranx import _validate as v
+from caranx._io import atomic_write_text
+from caranx.design import FishDesign
+from caranx.errors import ParameterError
+from caranx.world.camera import OverheadCamera
+from caranx.world.geometry import SHAPES, Box, Circle, Container, Polygon, Shape, shapes_overlap
+from caranx.world.sensors import SensorSuite, default_sensor_suite, sensor_suite_from_dict
+
+__all__ = [
+    "DEFAULT_WORLD_FILE",
+    "Obstacle",
+    "Pool",
+    "StartPose",
+    "World",
+    "default_world",
+    "load_world",
+    "save_world",
+    "world_from_dict",
+    "world_to_dict",
+]
+
+#: The world file shipped with the package.
+DEFAULT_WORLD_FILE = "default_pool.toml"
+
+
+@dataclass(frozen=True)
+class Pool:
+    """The tank: a rectangle ``length_m`` x ``width_m`` seen from above, ``depth_m`` deep."""
+
+    length_m: float = 3.05
+    width_m: float = 1.83
+    depth_m: float = 0.56
+
+    def __post_init__(self) -> None:
+        v.positive("pool.length_m", self.length_m, "m")
+        v.positive("pool.width_m", self.width_m, "m")
+        v.positive("pool.depth_m", self.depth_m, "m")
+
+    @property
+    def walls(self) -> Container:
+        """The walls as a shape."""
+        return Container(self.length_m, self.width_m)
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A named obstacle: a circle, a box or a polygon."""
+
+    name: str
+    shape: Shape
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError(f"obstacle name must be a non-empty string, got {self.name!r}")
+        if not isinstance(self.shape, (Circle, Box, Polygon)):
+            raise ParameterError(f"obstacle {self.name!r}: unknown shape {self.shape!r}")
+
+
+@dataclass(frozen=True)
+class StartPose:
+    """Where the fish starts: head centre of mass (m) and heading (rad, from +x)."""
+
+    x_m: float
+    y_m: float
+    heading_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        v.finite("start.x_m", self.x_m, "m")
+        v.finite("start.y_m", self.y_m, "m")
+        v.finite("start.heading_rad", self.heading_rad, "rad")
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(x, y, psi), shape (3,)."""
+        return np.array([self.x_m, self.y_m, self.heading_rad])
+
+
+@dataclass(frozen=True)
+class World:
+    """The pool, its obstacles, the start pose, the sensor suite (None: the fish's default)
+    and the overhead camera. Checks that obstacles lie in the pool and do not overlap."""
+
+    pool: Pool
+    obstacles: tuple[Obstacle, ...]
+    start: StartPose
+    sensors: SensorSuite | None = None
+    camera: OverheadCamera = field(default_factory=OverheadCamera)
+    name: str = "world"
+
+    def __post_init__(self) -> None:
+        obs = tuple(self.obstacles)
+        object.__setattr__(self, "obstacles", obs)
+        walls = self.pool.walls
+        names = [o.name for o in obs]
+        for i, o in enumerate(obs):
+            key = f"obstacles[{i}] ({o.name!r})"
+            if names.count(o.name) > 1:
+                raise ParameterError(f"{key}: obstacle names must be unique")
+            if not walls.contains(o.shape.bounds()):
+                x0, y0, x1, y1 = o.shape.bounds()
+                raise ParameterError(
+                    f"{key} must lie inside the {self.pool.length_m:g} x {self.pool.width_m:g} m "
+                    f"pool, but spans x [{x0:.3g}, {x1:.3g}], y [{y0:.3g}, {y1:.3g}] m"
+                )
+            for j in range(i):
+                if shapes_overlap(obs[j].shape, o.shape):
+                    raise ParameterError(
+                        f"{key} overlaps obstacles[{j}] ({obs[j].name!r}); obstacles must not "
+                        "overlap"
+                    )
+        sx, sy = self.start.x_m, self.start.y_m
+        if not (0 < sx < self.pool.length_m and 0 < sy < self.pool.width_m):
+            raise ParameterError(
+                f"start must lie inside the pool, got ({sx:g}, {sy:g}) m for a "
+                f"{self.pool.length_m:g} x {self.pool.width_m:g} m pool"
+            )
+
+    @property
+    def shapes(self) -> list[Any]:
+        """The walls, then every obstacle's shape (what rays and contacts are computed on)."""
+        return [self.pool.walls, *(o.shape for o in self.obstacles)]
+
+    def sensor_suite(self, fish: FishDesign) -> SensorSuite:
+        """The world's sensor suite, or the fish's default one."""
+        return self.sensors if self.sensors is not None else default_sensor_suite(fish)
+
+    def clearance(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distance (m) of each point to the nearest wall or obstacle, (P,), and the
+        index of that surface, (P,): 0 = walls, i + 1 = ``obstacles[i]``."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        ds = np.stack([s.signed_distance(p)[0] for s in self.shapes], axis=1)
+        k = np.argmin(ds, axis=1)
+        return ds[np.arange(len(p)), k], k
+
+    def surface_name(self, index: int) -> str:
+        """Name of surface ``index`` as used by :meth:`clearance` ("wall" for 0)."""
+        return "wall" if index == 0 else self.obstacles[index - 1].name
+
+    def check_fish(self, fish: FishDesign, *, margin_m: float = 0.0) -> None:
+        """Raise if the fish, straight at the start pose, touches a wall or an obstacle."""
+        from caranx.body import outline_world
+
+        outline = outline_world(fish, self.start.pose, np.zeros(fish.n_links))
+        d, k = self.clearance(outline)
+        i = int(np.argmin(d))
+        if d[i] <= margin_m:
+            where = "a wall" if k[i] == 0 else (
+                f"obstacles[{k[i] - 1}] ({self.obstacles[k[i] - 1].name!r})")
+            raise ParameterError(
+                f"start: the fish placed at ({self.start.x_m:g}, {self.start.y_m:g}) m, heading "
+                f"{math.degrees(self.start.heading_rad):g} deg, lies inside or touches {where} "
+                f"(outline point ({outline[i, 0]:.3f}, {outline[i, 1]:.3f}) m)"
+            )
+
+
+_POOL_KEYS = {f.name for f in fields(Pool)}
+_START_KEYS = {"x_m", "y_m", "heading_rad", "heading_deg"}
+_CAMERA_KEYS = {f.name for f in fields(OverheadCamera)}
+_TOP_KEYS = {"name", "pool", "start", "obstacles", "sensors", "camera"}
+_SHAPE_KEYS = {
+    "circle": {"x_m", "y_m", "radius_m"},
+    "box": {"x_m", "y_m", "length_m", "width_m", "angle_rad", "angle_deg"},
+    "polygon": {"points_m"},
+}
+
+
+def _table(data: Any, where: str, allowed: set[str]) -> dict[str, Any]:
+    if not isinstance(data, dict):
+        raise ParameterError(f"{where} must be a table, got {data!r}")
+    bad = sorted(set(data) - allowed)
+    if bad:
+        raise ParameterError(
+            f"unknown key {where}.{bad[0]} (allowed: {', '.join(sorted(allowed))})"
+        )
+    return dict(data)
+
+
+def _angle(d: dict[str, Any], base: str, where: str) -> None:
+    if f"{base}_deg" in d:
+        if f"{base}_rad" in d:
+            raise ParameterError(f"{where}: give {base}_rad or {base}_deg, not both")
+        d[f"{base}_rad"] = math.radians(v.finite(f"{where}.{base}_deg", d.pop(f"{base}_deg"),
+                                                 "deg"))
+
+
+def _obstacle(raw: Any, i: int) -> Obstacle:
+    where = f"obstacles[{i}]"
+    if not isinstance(raw, dict):
+        raise ParameterError(f"{where} must be a table, got {raw!r}")
+    kind = raw.get("kind")
+    if kind not in SHAPES:
+        raise ParameterError(
+            f"{where}.kind must be one of {', '.join(SHAPES)}; got {kind!r}"
+        )
+    d = _table(raw, where, _SHAPE_KEYS[kind] | {"kind", "name"})
+    d.pop("kind")
+    name = d.pop("name", f"{kind}{i}")
+    _angle(d, "angle", where)
+    missing = sorted((_SHAPE_KEYS[kind] - {"angle_rad", "angle_deg"}) - set(d))
+    if missing:
+        raise ParameterError(f"{where} ({kind}) is missing the key {missing[0]}")
+    try:
+        if kind == "polygon":
+            pts = d["points_m"]
+            if not isinstance(pts, list):
+                raise ParameterError(f"{where}.points_m must be a list of [x, y] pairs")
+            shape: Shape = Polygon(tuple(tuple(p) if isinstance(p, list) else p for p in pts))
+        else:
+            shape = SHAPES[kind](**d)
+    except ParameterError as exc:
+        raise ParameterError(f"{where} ({name!r}): {exc}") from None
+    return Obstacle(name=str(name), shape=shape)
+
+
+def world_from_dict(data: Any, *, fish: FishDesign | None = None) -> World:
+    """Build a world from a parsed TOML mapping; with ``fish``, also check its start pose."""
+    top = _table(data, "world", _TOP_KEYS)
+    pool = Pool(**_table(top.get("pool", {}), "pool", _POOL_KEYS))
+    if "start" not in top:
+        raise ParameterError("world is missing the [start] table (x_m, y_m, heading_deg)")
+    st = _table(top["start"], "start", _START_KEYS)
+    _angle(st, "heading", "start")
+    for key in ("x_m", "y_m"):
+        if key not in st:
+            raise ParameterError(f"start is missing the key {key}")
+    start = StartPose(**st)
+    raw_obs = top.get("obstacles", [])
+    if not isinstance(raw_obs, list):
+        raise ParameterError("obstacles must be an array of tables ([[obstacles]])")
+    obstacles = tuple(_obstacle(o, i) for i, o in enumerate(raw_obs))
+    sensors = sensor_suite_from_dict(top["sensors"]) if "sensors" in top else None
+    cam_d = _table(top.get("camera", {}), "camera", _CAMERA_KEYS | {"heading_noise_deg"})
+    _angle(cam_d, "heading_noise", "camera")
+    camera = OverheadCamera(**cam_d)
+    world = World(pool=pool, obstacles=obstacles, start=start, sensors=sensors, camera=camera,
+                  name=str(top.get("name", "world")))
+    if fish is not None:
+        world.check_fish(fish)
+    return world
+
+
+def load_world(path: str | Path, *, fish: FishDesign | None = None) -> World:
+    """Read a world TOML file (see the module docstring); errors name the file and the key."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ParameterError(f"world file {str(p)!r} does not exist") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{p}: not valid TOML: {exc}") from None
+    try:
+        return world_from_dict(data, fish=fish)
+    except ParameterError as exc:
+        raise ParameterError(f"{p}: {exc}") from None
+
+
+def world_to_dict(world: World) -> dict[str, Any]:
+    """The TOML form of a world (SI units)."""
+    out: dict[str, Any] = {
+        "name": world.name,
+        "pool": {f.name: getattr(world.pool, f.name) for f in fields(Pool)},
+        "start": {"x_m": world.start.x_m, "y_m": world.start.y_m,
+                  "heading_rad": world.start.heading_rad},
+        "obstacles": [{"name": o.name, **o.shape.to_dict()} for o in world.obstacles],
+        "camera": world.camera.to_dict(),
+    }
+    if world.sensors is not None:
+        out["sensors"] = world.sensors.to_dict()
+    return out
+
+
+def save_world(world: World, path: str | Path) -> Path:
+    """Write a world as TOML (atomically)."""
+    return atomic_write_text(path, tomli_w.dumps(world_to_dict(world)))
+
+
+def default_world(*, fish: FishDesign | None = None) -> World:
+    """The world file shipped with caranx: the paper's pool with a few obstacles."""
+    text = resources.files("caranx.world").joinpath("data", DEFAULT_WORLD_FILE).read_text(
+        encoding="utf-8")
+    return world_from_dict(tomllib.loads(text), fish=fish)
