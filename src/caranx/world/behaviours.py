@@ -1,6 +1,6 @@
 """What the fish decides to do: one Behaviour interface, autonomous and remote control.
 
-A behaviour turns :class:`~caranx.world.sensors.SensorReading` s into a :class:`GaitCommand`
+A behaviour turns :class:`~caranx.world.sensors.SensorReading` s into a :class:`MotionCommand`
 (speed level = tail-beat frequency scale, amplitude scale, turn, stop, pectoral fins) and a
 list of :class:`Event` s. It sees only what the fish's own sensors see: the IR ranges, the IMU
 yaw and its odometry estimate; never the world.
@@ -55,10 +55,10 @@ __all__ = [
     "Command",
     "CommandTimeline",
     "Event",
-    "GaitCommand",
     "HeadingController",
     "Interlock",
     "LiveCommands",
+    "MotionCommand",
     "RemoteControl",
     "RemoteParams",
     "load_commands",
@@ -68,7 +68,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class GaitCommand:
+class MotionCommand:
     """What the swimmer is told to do until the next command.
 
     Attributes
@@ -128,7 +128,7 @@ class Behaviour(Protocol):
     def reset(self, suite: SensorSuite) -> None:
         """Forget all memory; learn the sensor layout."""
 
-    def step(self, reading: SensorReading) -> tuple[GaitCommand, list[Event]]:
+    def step(self, reading: SensorReading) -> tuple[MotionCommand, list[Event]]:
         """The command for the coming control period and the events of this instant."""
 
 
@@ -297,7 +297,7 @@ class Autonomous:
             return 1
         return self._last_direction
 
-    def step(self, reading: SensorReading) -> tuple[GaitCommand, list[Event]]:
+    def step(self, reading: SensorReading) -> tuple[MotionCommand, list[Event]]:
         """See :class:`Behaviour`."""
         p = self.params
         t = reading.t
@@ -348,11 +348,11 @@ class Autonomous:
             self.direction = 0
 
         if self.mode == "cruise":
-            cmd = GaitCommand(speed=p.cruise_speed)
+            cmd = MotionCommand(speed=p.cruise_speed)
         elif self.mode == "turn":
-            cmd = GaitCommand(speed=p.turn_speed, turn=self.direction * p.turn_strength)
+            cmd = MotionCommand(speed=p.turn_speed, turn=self.direction * p.turn_strength)
         else:
-            cmd = GaitCommand(speed=p.escape_speed, turn=float(self.direction))
+            cmd = MotionCommand(speed=p.escape_speed, turn=float(self.direction))
         return cmd, events
 
 
@@ -570,7 +570,7 @@ class RemoteControl:
             details["speed"] = self.params.speed_levels[self.level]
         return Event(t, "command", details)
 
-    def step(self, reading: SensorReading) -> tuple[GaitCommand, list[Event]]:
+    def step(self, reading: SensorReading) -> tuple[MotionCommand, list[Event]]:
         """See :class:`Behaviour`."""
         t = reading.t
         events = [self._apply(c, t) for c in self.stream.due(t)]
@@ -588,7 +588,7 @@ class RemoteControl:
             events.extend(held)
         else:
             self.interlock.blocked(reading)
-        cmd = GaitCommand(
+        cmd = MotionCommand(
             speed=self.params.speed_levels[self.level],
             turn=turn,
             stop=self.stopped,

@@ -1,0 +1,146 @@
+"""Behaviour logic as pure functions of sensor readings: commands, interlock, autonomy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from caranx.errors import ParameterError
+from caranx.world.behaviours import (
+    Autonomous,
+    AutonomousParams,
+    HeadingController,
+    Interlock,
+    LiveCommands,
+    RemoteControl,
+    RemoteParams,
+    parse_commands,
+    turn_bias_rad,
+)
+from caranx.world.sensors import IRSensor, SensorReading, SensorSuite
+
+INF = math.inf
+SUITE = SensorSuite(ir=(
+    IRSensor(name="left", x_m=0.12, y_m=0.02, angle_rad=math.radians(12)),
+    IRSensor(name="right", x_m=0.12, y_m=-0.02, angle_rad=math.radians(-12)),
+))
+
+
+def R(t, left=INF, right=INF, yaw=0.0, odo=0.0):
+    return SensorReading(t, (left, right), yaw, odo)
+
+
+def test_command_file_parses_and_errors_name_the_line():
+    tl = parse_commands("# demo\n0 forward\n2.5 left   # turn\n4 heading -90\n6 faster\n")
+    assert [(c.t, c.name, c.value, c.line) for c in tl.commands] == [
+        (0.0, "forward", None, 2), (2.5, "left", None, 3), (4.0, "heading", -90.0, 4),
+        (6.0, "faster", None, 5)]
+    with pytest.raises(ParameterError, match="line 2: unknown command 'jump'"):
+        parse_commands("0 forward\n1 jump\n")
+    with pytest.raises(ParameterError, match=r"line 3: command time 1 s is before .* 2 s"):
+        parse_commands("0 forward\n2 left\n1 right\n")
+    with pytest.raises(ParameterError, match="line 1: command 'pectoral' needs a value"):
+        parse_commands("0 pectoral\n")
+    with pytest.raises(ParameterError, match="line 1: the time must be a number"):
+        parse_commands("soon forward\n")
+    with pytest.raises(ParameterError, match="line 1: command 'left' takes no value"):
+        parse_commands("0 left 30\n")
+
+
+def test_turn_bias_sign_and_share():
+    for n in (1, 2, 4, 7):
+        b = turn_bias_rad(1.0, n, math.radians(40))
+        assert b.shape == (n,) and b.sum() == pytest.approx(-math.radians(40))  # left: tail left
+        assert np.all(turn_bias_rad(-0.5, n, 1.0) > 0)
+
+
+def test_interlock_holds_until_passed_then_releases():
+    il = Interlock((1, -1), pass_margin_m=0.2)
+    # Obstacle seen on the left at 0.3 m while odometry is 1.0 m.
+    turn, ev = il.filter(R(0.0, left=0.3, odo=1.0), 1.0)
+    assert turn == 0.0 and [e.kind for e in ev] == ["turn_held"]
+    assert ev[0].details["direction"] == "left" and ev[0].details["range_m"] == 0.3
+    # Right turns are not affected.
+    assert il.filter(R(0.1, left=0.3, odo=1.02), -1.0)[0] == -1.0
+    # Out of sight but not yet passed: 0.3 + 0.2 m must be swum after the last sighting
+    # (at odometry 1.02 m).
+    turn, ev = il.filter(R(1.0, odo=1.51), 1.0)
+    assert turn == 0.0 and ev[0].kind == "turn_held"  # held again after the right turn
+    turn, ev = il.filter(R(1.1, odo=1.53), 1.0)
+    assert turn == 1.0 and [e.kind for e in ev] == ["turn_released"]
+
+
+def test_interlock_rearms_on_a_new_sighting():
+    il = Interlock((1, -1), pass_margin_m=0.0)
+    il.filter(R(0.0, right=0.2, odo=0.0), -1.0)
+    il.filter(R(0.5, right=0.35, odo=0.3), -1.0)  # seen again, further on
+    assert il.filter(R(0.6, odo=0.5), -1.0)[0] == 0.0  # 0.3 + 0.35 = 0.65 not reached
+    assert il.filter(R(0.7, odo=0.66), -1.0)[0] == -1.0
+
+
+def test_heading_controller_sign_wrap_and_saturation():
+    hc = HeadingController(kp_per_rad=2.0, tolerance_rad=0.05)
+    assert hc.turn(math.radians(10), 0.0) == pytest.approx(2 * math.radians(10))  # left
+    assert hc.turn(math.radians(-170), math.radians(170)) == pytest.approx(2 * math.radians(20))
+    assert hc.turn(math.pi / 2, 0.0) == 1.0 and hc.turn(-math.pi / 2, 0.0) == -1.0
+    assert hc.reached(0.04, 0.0) and not hc.reached(0.06, 0.0)
+
+
+def test_remote_commands_speed_levels_and_heading():
+    live = LiveCommands()
+    rc = RemoteControl(live, RemoteParams(interlock=False))
+    rc.reset(SUITE)
+    live.push("faster", t=0.0)
+    live.push("faster", t=0.0)
+    live.push("faster", t=0.0)  # saturates at the top level
+    cmd, ev = rc.step(R(0.0))
+    assert cmd.speed == 1.5 and [e.kind for e in ev] == ["command"] * 3
+    live.push("heading", 90.0, t=1.0)
+    cmd, _ = rc.step(R(1.0, yaw=0.0))
+    assert cmd.turn == 1.0
+    cmd, ev = rc.step(R(2.0, yaw=math.radians(88)))
+    assert cmd.turn == 0.0 and ev[0].kind == "heading_reached"
+    live.push("stop", t=3.0)
+    live.push("pectoral", 20.0, t=3.0)
+    cmd, _ = rc.step(R(3.0))
+    assert cmd.stop and cmd.pectoral_rad == pytest.approx(math.radians(20))
+    with pytest.raises(ParameterError, match="unknown command 'dive'"):
+        live.push("dive", t=4.0)
+
+
+def test_remote_turn_towards_obstacle_is_held_and_then_carried_out():
+    tl = parse_commands("0 forward\n1 left\n")
+    rc = RemoteControl(tl, RemoteParams(pass_margin_m=0.1))
+    rc.reset(SUITE)
+    assert rc.step(R(0.0, left=0.35, odo=0.0))[0].turn == 0.0
+    cmd, ev = rc.step(R(1.0, left=0.25, odo=0.1))
+    assert cmd.turn == 0.0 and [e.kind for e in ev] == ["command", "turn_held"]
+    cmd, ev = rc.step(R(2.0, odo=0.3))
+    assert cmd.turn == 0.0 and ev == []
+    cmd, ev = rc.step(R(3.0, odo=0.46))  # 0.1 + 0.25 + 0.1 m after the last sighting
+    assert cmd.turn == 1.0 and [e.kind for e in ev] == ["turn_released"]
+    # Replaying from the start after reset gives the same decisions.
+    rc.reset(SUITE)
+    assert rc.step(R(1.0, left=0.25, odo=0.1))[0].turn == 0.0
+
+
+def test_autonomous_turns_away_resumes_and_escapes():
+    a = Autonomous(AutonomousParams(clear_time_s=0.5, corner_range_m=0.15, escape_time_s=1.0))
+    a.reset(SUITE)
+    cmd, ev = a.step(R(0.0))
+    assert cmd.turn == 0.0 and ev == []
+    cmd, ev = a.step(R(0.1, left=0.3))  # something on the left: turn right
+    assert cmd.turn < 0 and [e.kind for e in ev] == ["detection", "turn_start"]
+    cmd, _ = a.step(R(0.2, left=0.3, right=0.25))  # right now nearer: the direction is kept
+    assert cmd.turn < 0
+    cmd, _ = a.step(R(0.3))
+    assert cmd.turn < 0  # not clear for long enough yet
+    cmd, ev = a.step(R(0.8))
+    assert cmd.turn == 0.0 and [e.kind for e in ev] == ["turn_end"]
+    cmd, ev = a.step(R(1.0, left=0.1, right=0.12))  # a corner
+    assert [e.kind for e in ev] == ["detection", "detection", "escape_start"]
+    assert cmd.turn == -1.0 and cmd.speed == a.params.escape_speed
+    cmd, ev = a.step(R(2.1))
+    assert [e.kind for e in ev] == ["escape_end", "turn_end"] and cmd.turn == 0.0

@@ -1,0 +1,104 @@
+"""Contact: skin kinematics (Jacobians against finite differences), virtual work, episodes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from caranx.body import outline_world
+from caranx.presets import get_preset
+from caranx.world.contact import (
+    ContactMonitor,
+    ContactParams,
+    contact_forces,
+    skin,
+    skin_kinematics,
+)
+from caranx.world.geometry import Circle
+from caranx.world.pool import Obstacle, Pool, StartPose, World
+
+BASE = get_preset("paper").fish
+
+
+def _fish(n):
+    return BASE.with_links([0.25 / n] * n)
+
+
+@pytest.mark.parametrize("n", [1, 2, 4, 7])
+def test_skin_jacobian_matches_finite_differences(n):
+    fish = _fish(n)
+    sk = skin(fish)
+    rng = np.random.default_rng(n)
+    pose = np.array([1.0, 0.8, 0.7])
+    q = rng.uniform(-0.4, 0.4, n)
+    qd = rng.normal(size=3 + n)
+    k = skin_kinematics(sk, pose, q, qd)
+    h = 1e-6
+    x = np.concatenate([pose, q])
+    for i in range(3 + n):
+        dx = np.zeros(3 + n)
+        dx[i] = h
+        kp = skin_kinematics(sk, (x + dx)[:3], (x + dx)[3:], qd)
+        km = skin_kinematics(sk, (x - dx)[:3], (x - dx)[3:], qd)
+        assert (kp.points - km.points) / (2 * h) == pytest.approx(k.jacobians[:, :, i], abs=1e-6)
+    assert k.velocities == pytest.approx(np.einsum("pjk,k->pj", k.jacobians, qd))
+
+
+@pytest.mark.parametrize("n", [1, 4])
+def test_skin_lies_on_the_outline(n):
+    fish = _fish(n)
+    sk = skin(fish)
+    pose = np.array([1.0, 0.8, -0.4])
+    q = np.linspace(0.2, -0.3, n)
+    pts = skin_kinematics(sk, pose, q, np.zeros(3 + n)).points
+    outline = outline_world(fish, pose, q, samples_per_segment=40)
+    # Every skin point is within a few mm of the outline polygon drawn by caranx.body.
+    d = np.min(np.linalg.norm(pts[:, None, :] - outline[None, :, :], axis=-1), axis=1)
+    assert d.max() < 5e-3
+
+
+def _world(x_pillar):
+    return World(Pool(), (Obstacle("pillar", Circle(x_pillar, 0.9, 0.1)),), StartPose(0.6, 0.9))
+
+
+def test_contact_force_pushes_out_and_does_virtual_work():
+    fish = _fish(4)
+    sk = skin(fish)
+    p = ContactParams(stiffness_n_m=300.0, damping_ns_m=5.0, friction=0.3)
+    # The nose (0.14 m ahead of the CoM at x = 1.0) is 1 cm into a pillar ahead.
+    world = _world(1.14 + 0.1 - 0.01)
+    rng = np.random.default_rng(0)
+    qd = np.concatenate([[0.2, 0.05, 0.3], rng.normal(size=4) * 0.5])
+    kin = skin_kinematics(sk, np.array([1.0, 0.9, 0.0]), np.zeros(4), qd)
+    Q, F, depth, surf = contact_forces(world, kin, p)
+    i = int(np.argmax(depth))
+    assert depth[i] == pytest.approx(0.01) and surf[i] == 1
+    assert F[i, 0] < 0  # pushed back, out of the pillar
+    # Normal part: k depth - c v_n with v_n the nose's velocity along -x.
+    assert -F[i, 0] == pytest.approx(300.0 * 0.01 + 5.0 * kin.velocities[i, 0], rel=1e-9)
+    # Generalised forces do the same power as the point forces: Q . qd = sum F . v.
+    assert Q @ qd == pytest.approx(np.sum(F * kin.velocities))
+    assert Q[0] == pytest.approx(F[:, 0].sum()) and Q[1] == pytest.approx(F[:, 1].sum())
+
+
+def test_no_contact_no_force_and_episode_counting():
+    fish = _fish(4)
+    sk = skin(fish)
+    p = ContactParams()
+    far = _world(2.0)
+    kin = skin_kinematics(sk, np.array([1.0, 0.9, 0.0]), np.zeros(4), np.zeros(7))
+    Q, F, depth, _ = contact_forces(far, kin, p)
+    assert not depth.any() and not Q.any() and not F.any()
+    near = _world(1.14 + 0.1 - 0.01)
+    mon = ContactMonitor(near, sk)
+    kin_v = skin_kinematics(sk, np.array([1.0, 0.9, 0.0]), np.zeros(4),
+                            np.array([0.2, 0, 0, 0, 0, 0, 0]))
+    _, _, depth, surf = contact_forces(near, kin_v, p)
+    ev = mon.update(0.5, kin_v, depth, surf)
+    assert [e.kind for e in ev] == ["collision"]
+    d = ev[0].details
+    assert d["surface"] == "pillar" and d["part"] == "head" and d["normal_speed_m_s"] == 0.2
+    assert d["x_m"] == pytest.approx(1.14, abs=1e-3)
+    assert mon.update(0.6, kin_v, depth, surf) == []  # the same episode
+    mon.update(0.7, kin, np.zeros_like(depth), surf)  # apart
+    assert len(mon.update(0.8, kin_v, depth, surf)) == 1 and mon.count == 2
