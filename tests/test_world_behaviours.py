@@ -126,6 +126,25 @@ def test_remote_turn_towards_obstacle_is_held_and_then_carried_out():
     assert rc.step(R(1.0, left=0.25, odo=0.1))[0].turn == 0.0
 
 
+def test_autonomous_switches_when_the_turning_side_gets_close():
+    a = Autonomous(AutonomousParams(switch_range_m=0.2, switch_hold_s=1.0, corner_range_m=0.1))
+    a.reset(SUITE)
+    assert a.step(R(0.0, left=0.3))[0].turn < 0
+    cmd, ev = a.step(R(0.1, left=0.3, right=0.15))  # turning right into something near
+    assert cmd.turn > 0 and [e.kind for e in ev] == ["detection", "turn_switch"]
+    cmd, ev = a.step(R(0.2, left=0.12, right=0.3))  # held for switch_hold_s: no flip back
+    assert cmd.turn > 0 and ev == []
+
+
+def test_autonomous_turns_at_least_min_turn_by_the_imu():
+    a = Autonomous(AutonomousParams(clear_time_s=0.0, min_turn_rad=1.0))
+    a.reset(SUITE)
+    a.step(R(0.0, right=0.3, yaw=0.2))
+    assert a.step(R(0.5, yaw=0.9))[0].turn > 0  # clear, but turned only 0.7 rad
+    cmd, ev = a.step(R(0.6, yaw=1.25))
+    assert cmd.turn == 0.0 and [e.kind for e in ev] == ["turn_end"]
+
+
 def test_autonomous_turns_away_resumes_and_escapes():
     a = Autonomous(AutonomousParams(clear_time_s=0.5, corner_range_m=0.15, escape_time_s=1.0))
     a.reset(SUITE)
@@ -133,7 +152,7 @@ def test_autonomous_turns_away_resumes_and_escapes():
     assert cmd.turn == 0.0 and ev == []
     cmd, ev = a.step(R(0.1, left=0.3))  # something on the left: turn right
     assert cmd.turn < 0 and [e.kind for e in ev] == ["detection", "turn_start"]
-    cmd, _ = a.step(R(0.2, left=0.3, right=0.25))  # right now nearer: the direction is kept
+    cmd, _ = a.step(R(0.2, left=0.3, right=0.28))  # right nearer, but not close: kept
     assert cmd.turn < 0
     cmd, _ = a.step(R(0.3))
     assert cmd.turn < 0  # not clear for long enough yet

@@ -70,7 +70,8 @@ def test_contact_force_pushes_out_and_does_virtual_work():
     rng = np.random.default_rng(0)
     qd = np.concatenate([[0.2, 0.05, 0.3], rng.normal(size=4) * 0.5])
     kin = skin_kinematics(sk, np.array([1.0, 0.9, 0.0]), np.zeros(4), qd)
-    Q, F, depth, surf = contact_forces(world, kin, p)
+    Q, F, depth, surf, clear = contact_forces(world, kin, p)
+    assert clear[i := int(np.argmax(depth))] == pytest.approx(-0.01)
     i = int(np.argmax(depth))
     assert depth[i] == pytest.approx(0.01) and surf[i] == 1
     assert F[i, 0] < 0  # pushed back, out of the pillar
@@ -87,13 +88,15 @@ def test_no_contact_no_force_and_episode_counting():
     p = ContactParams()
     far = _world(2.0)
     kin = skin_kinematics(sk, np.array([1.0, 0.9, 0.0]), np.zeros(4), np.zeros(7))
-    Q, F, depth, _ = contact_forces(far, kin, p)
+    Q, F, depth, _, clear = contact_forces(far, kin, p)
+    # Nearest: the tail tip (0.36 m behind the CoM at x = 1) to the end wall x = 0.
+    assert clear.min() == pytest.approx(1.0 - 0.11 - 0.25, abs=1e-9)
     assert not depth.any() and not Q.any() and not F.any()
     near = _world(1.14 + 0.1 - 0.01)
     mon = ContactMonitor(near, sk)
     kin_v = skin_kinematics(sk, np.array([1.0, 0.9, 0.0]), np.zeros(4),
                             np.array([0.2, 0, 0, 0, 0, 0, 0]))
-    _, _, depth, surf = contact_forces(near, kin_v, p)
+    _, _, depth, surf, _ = contact_forces(near, kin_v, p)
     ev = mon.update(0.5, kin_v, depth, surf)
     assert [e.kind for e in ev] == ["collision"]
     d = ev[0].details

@@ -249,20 +249,29 @@ class AutonomousParams:
     cruise_speed: float = 1.0
     turn_speed: float = 0.8
     turn_strength: float = 1.0
+    turn_min: float = 1.0
+    range_m: float = 0.40
     trigger_range_m: float = math.inf
     clear_time_s: float = 0.8
     corner_range_m: float = 0.22
     stuck_time_s: float = 6.0
     escape_time_s: float = 2.5
     escape_speed: float = 0.6
+    switch_range_m: float = 0.25
+    switch_hold_s: float = 1.0
+    min_turn_rad: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("cruise_speed", "turn_speed", "escape_speed"):
             v.positive(f"autonomous.{name}", getattr(self, name))
         v.in_range("autonomous.turn_strength", self.turn_strength, 0.0, 1.0, closed=True)
+        v.in_range("autonomous.turn_min", self.turn_min, 0.0, 1.0, closed=True)
+        v.positive("autonomous.range_m", self.range_m, "m")
         if math.isfinite(self.trigger_range_m):
             v.positive("autonomous.trigger_range_m", self.trigger_range_m, "m")
-        for name in ("clear_time_s", "stuck_time_s", "escape_time_s"):
+        v.non_negative("autonomous.switch_range_m", self.switch_range_m, "m")
+        v.in_range("autonomous.min_turn_rad", self.min_turn_rad, 0.0, math.pi, "rad")
+        for name in ("clear_time_s", "stuck_time_s", "escape_time_s", "switch_hold_s"):
             v.non_negative(f"autonomous.{name}", getattr(self, name), "s")
         v.non_negative("autonomous.corner_range_m", self.corner_range_m, "m")
 
@@ -289,6 +298,9 @@ class Autonomous:
         self._clear_since: float | None = None
         self._seen = [False] * len(self.sides)
         self._last_direction = 1
+        self._switched = -math.inf
+        self._strength: float | None = None
+        self._yaw0 = 0.0
 
     def _choose(self, left: float, right: float) -> int:
         if left < right:
@@ -319,6 +331,7 @@ class Autonomous:
         if self.mode == "escape":
             if t - self._since >= p.escape_time_s:
                 self.mode, self._since = ("turn" if anything else "cruise"), t
+                self._yaw0 = reading.yaw_rad - math.copysign(p.min_turn_rad, self.direction)
                 events.append(Event(t, "escape_end", {}))
                 if self.mode == "cruise":
                     events.append(Event(t, "turn_end", {}))
@@ -335,22 +348,42 @@ class Autonomous:
         elif self.mode == "cruise" and anything:
             self.direction = self._choose(left, right)
             self.mode, self._since = "turn", t
+            self._yaw0 = reading.yaw_rad
             events.append(Event(t, "turn_start", {
                 "direction": "left" if self.direction > 0 else "right",
                 "reason": "obstacle sensed",
                 "left_m": None if not math.isfinite(left) else round(left, 4),
                 "right_m": None if not math.isfinite(right) else round(right, 4)}))
+        elif self.mode == "turn" and anything and t - self._switched >= p.switch_hold_s and (
+                (right if self.direction < 0 else left) <= p.switch_range_m) and (
+                (right if self.direction < 0 else left) < (left if self.direction < 0 else right)):
+            # Something near on the side the fish is turning towards: turn the other way.
+            self.direction = -self.direction
+            self._switched = t
+            events.append(Event(t, "turn_switch", {
+                "direction": "left" if self.direction > 0 else "right",
+                "reason": "obstacle on the turning side",
+                "left_m": None if not math.isfinite(left) else round(left, 4),
+                "right_m": None if not math.isfinite(right) else round(right, 4)}))
         elif self.mode == "turn" and not anything and self._clear_since is not None and (
-                t - self._clear_since >= p.clear_time_s):
+                t - self._clear_since >= p.clear_time_s) and (
+                abs(float(wrap_angle(reading.yaw_rad - self._yaw0))) >= p.min_turn_rad):
             self.mode, self._since = "cruise", t
             events.append(Event(t, "turn_end", {}))
             self._last_direction = self.direction
             self.direction = 0
+            self._strength = None
 
         if self.mode == "cruise":
             cmd = MotionCommand(speed=p.cruise_speed)
         elif self.mode == "turn":
-            cmd = MotionCommand(speed=p.turn_speed, turn=self.direction * p.turn_strength)
+            near = min(left, right)
+            if math.isfinite(near):
+                self._strength = p.turn_min + (p.turn_strength - p.turn_min) * min(
+                    1.0, max(0.0, 1.0 - near / p.range_m))
+            elif self._strength is None:
+                self._strength = p.turn_min
+            cmd = MotionCommand(speed=p.turn_speed, turn=self.direction * self._strength)
         else:
             cmd = MotionCommand(speed=p.escape_speed, turn=float(self.direction))
         return cmd, events

@@ -183,7 +183,7 @@ def skin_kinematics(sk: Skin, head_pose: Any, q: Any, qd_full: Any) -> SkinKinem
 
 def contact_forces(
     world: Any, kin: SkinKinematics, params: ContactParams
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Penalty forces on the skin points and their generalised forces.
 
     Returns
@@ -196,6 +196,8 @@ def contact_forces(
         Penetration (0 where not touching).
     surface : ndarray, shape (P,), int
         Nearest surface of each point (0 = walls, i + 1 = ``world.obstacles[i]``).
+    clearance : ndarray, shape (P,), m
+        Signed distance of each point to that surface (negative = penetrating).
     """
     shapes = world.shapes
     p = kin.points
@@ -222,7 +224,7 @@ def contact_forces(
                                        params.friction_damping_ns_m * np.abs(vt))
         forces = fn[:, None] * normal + ft[:, None] * tang
     Q = np.einsum("pjk,pj->k", kin.jacobians, forces)
-    return Q, forces, depth, k
+    return Q, forces, depth, k, d
 
 
 class ContactMonitor:

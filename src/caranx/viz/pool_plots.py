@@ -1,0 +1,134 @@
+"""Pictures of pool runs: the top view (pool, obstacles, path, sensor rays, collisions) and
+snapshot sequences of the fish like the paper's Figs 15 and 16.
+
+Every function takes ``ax=None`` (a new figure is made) and returns the figure; none shows it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["draw_world", "snapshot_sequence", "top_view", "tracking_error_plot"]
+
+
+def _axes(ax: Any, figsize: tuple[float, float]) -> tuple[Any, Any]:
+    if ax is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=figsize)
+        ax = fig.add_subplot(1, 1, 1)
+    return ax.figure, ax
+
+
+def draw_world(world: Any, ax: Any = None) -> Any:
+    """The pool's walls and obstacles, to scale (m). Returns the figure."""
+    from matplotlib.patches import Circle as CirclePatch
+    from matplotlib.patches import Polygon as PolygonPatch
+    from matplotlib.patches import Rectangle
+
+    from caranx.world.geometry import Circle
+
+    L, W = world.pool.length_m, world.pool.width_m
+    fig, ax = _axes(ax, (8.0, 8.0 * W / L + 0.6))
+    ax.add_patch(Rectangle((0, 0), L, W, fill=True, facecolor="#e8f4fb", edgecolor="k", lw=2))
+    for o in world.obstacles:
+        s = o.shape
+        if isinstance(s, Circle):
+            patch = CirclePatch((s.x_m, s.y_m), s.radius_m)
+        else:
+            patch = PolygonPatch(s.vertices, closed=True)
+        patch.set(facecolor="#8d8d8d", edgecolor="k")
+        ax.add_patch(patch)
+        x0, _y0, x1, y1 = s.bounds()
+        ax.annotate(o.name, ((x0 + x1) / 2, y1 + 0.02), ha="center", va="bottom", fontsize=7)
+    ax.set_xlim(-0.05, L + 0.05)
+    ax.set_ylim(-0.05, W + 0.05)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    return fig
+
+
+def _fish_outline(result: Any, k: int) -> np.ndarray:
+    from caranx.body import outline_world
+
+    return outline_world(result.design.fish, result.pose[k], result.q[k])
+
+
+def top_view(result: Any, ax: Any = None, *, rays_every_s: float = 2.0,
+             outlines_every_s: float | None = None) -> Any:
+    """The pool, the head's path, fish outlines, the sensor rays (every ``rays_every_s``,
+    drawn to the reading or to max range) and the collisions. Returns the figure."""
+    from caranx.world.sensors import sensor_rays
+
+    fig = draw_world(result.world, ax)
+    ax = fig.axes[0] if ax is None else ax
+    p = result.pose
+    ax.plot(p[:, 0], p[:, 1], "-", color="tab:blue", lw=1.0, label="head CoM path")
+    ax.plot(p[0, 0], p[0, 1], "o", color="tab:green", ms=5, label="start")
+    dt = float(result.t[1] - result.t[0]) if len(result.t) > 1 else 1.0
+    if rays_every_s > 0:
+        step = max(1, round(rays_every_s / dt))
+        for k in range(0, len(result.t), step):
+            for i, s in enumerate(result.suite.ir):
+                o, d = sensor_rays(s, p[k])
+                r = result.ranges_m[k, i]
+                hit = np.isfinite(r)
+                length = r if hit else s.max_range_m
+                for oo, dd in zip(o, d, strict=True):
+                    ax.plot([oo[0], oo[0] + length * dd[0]], [oo[1], oo[1] + length * dd[1]],
+                            "-", color="tab:red" if hit else "tab:orange", lw=0.4,
+                            alpha=0.9 if hit else 0.4)
+    every = outlines_every_s if outlines_every_s is not None else max(rays_every_s, dt)
+    step = max(1, round(every / dt))
+    for k in range(0, len(result.t), step):
+        ol = _fish_outline(result, k)
+        ax.fill(ol[:, 0], ol[:, 1], color="tab:blue", alpha=0.15, lw=0)
+    cols = [e for e in result.events if e.kind == "collision"]
+    if cols:
+        ax.plot([e.details["x_m"] for e in cols], [e.details["y_m"] for e in cols], "x",
+                color="k", ms=7, mew=2, label=f"collisions ({len(cols)})")
+    held = [e for e in result.events if e.kind == "turn_held"]
+    for e in held:
+        k = int(np.searchsorted(result.t, e.t))
+        k = min(k, len(result.t) - 1)
+        ax.plot(p[k, 0], p[k, 1], "s", color="tab:purple", ms=5)
+    ax.set_title(f"{result.mode}: {result.duration_s:g} s, {result.distance_m:.2f} m, "
+                 f"{result.detections} detections, {result.collisions} collisions", fontsize=9)
+    ax.legend(loc="upper right", fontsize=7)
+    return fig
+
+
+def snapshot_sequence(result: Any, times: Any, ax: Any = None, *,
+                      window_m: float | None = None) -> Any:
+    """Fish outlines at the given times on one set of axes (paper Figs 15, 16), numbered in
+    order and shaded from light (first) to dark (last). Returns the figure."""
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    ks = np.clip(np.searchsorted(result.t, times), 0, len(result.t) - 1)
+    fig = draw_world(result.world, ax)
+    ax = fig.axes[0] if ax is None else ax
+    outlines = [_fish_outline(result, int(k)) for k in ks]
+    for i, (k, ol) in enumerate(zip(ks, outlines, strict=True)):
+        shade = 0.25 + 0.75 * i / max(1, len(ks) - 1)
+        ax.fill(ol[:, 0], ol[:, 1], color=(0.1, 0.3, 0.7, shade), lw=0.5, ec="k")
+        ax.annotate(f"{i + 1}: {result.t[k]:.1f} s", result.pose[k, :2], fontsize=6,
+                    xytext=(0, 6), textcoords="offset points", ha="center")
+    if window_m is not None:
+        allp = np.concatenate(outlines)
+        c = 0.5 * (allp.min(axis=0) + allp.max(axis=0))
+        ax.set_xlim(c[0] - window_m / 2, c[0] + window_m / 2)
+        ax.set_ylim(c[1] - window_m / 2, c[1] + window_m / 2)
+    return fig
+
+
+def tracking_error_plot(comparison: Any, ax: Any = None) -> Any:
+    """Position error between tracked and simulated runs over time. Returns the figure."""
+    fig, ax = _axes(ax, (6.0, 3.0))
+    ax.plot(comparison.t, 100 * comparison.error_m, "-", lw=1)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("position error (cm)")
+    ax.set_title(f"rms {100 * comparison.rms_m:.2f} cm, max {100 * comparison.max_m:.2f} cm",
+                 fontsize=9)
+    return fig

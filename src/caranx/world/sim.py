@@ -1,0 +1,428 @@
+"""The pool simulation loop: the free swimmer, its sensors, its behaviour, walls and contact.
+
+:func:`simulate_pool` runs a :class:`~caranx.swim.SwimSimulator` (issue 4's stepping free
+swimmer, prescribed joints by default) in a :class:`~caranx.world.pool.World`:
+
+1. every control period (``control_rate_hz``) the sensors are sampled at their own rates
+   (:class:`~caranx.world.sensors.SensorSampler`, noise from the run's ``rng``), the behaviour
+   turns the reading into a :class:`~caranx.world.behaviours.MotionCommand`, and the swimmer is
+   retargeted: ``f = speed * f_gait``, amplitude, joint bias ``gait bias +``
+   :func:`~caranx.world.behaviours.turn_bias_rad` ``(turn, N, max_bias_rad)``, stop;
+2. the swimmer is advanced in chunks of ``contact_dt_s``; before each chunk the skin is tested
+   against the walls and obstacles and the penalty contact forces
+   (:mod:`caranx.world.contact`) are handed to the swimmer as external point forces, held over
+   the chunk; contact episodes become ``collision`` events.
+
+The fish's odometry (what the interlock uses to tell that an obstacle has been passed) is the
+path length of its head's centre of mass: ideal odometry, as if the fish knew its own speed.
+The pectoral-fin command is recorded (``pectoral_rad``) but has no effect: the swimmer is a
+planar model without depth or pitch.
+
+Examples
+--------
+>>> from caranx.presets import get_preset
+>>> from caranx.world.pool import default_world
+>>> from caranx.world.behaviours import Autonomous
+>>> res = simulate_pool(get_preset("paper"), default_world(), Autonomous(), duration_s=2.0,
+...                     seed=1)                                       # doctest: +SKIP
+>>> res.summary()["collisions"]                                       # doctest: +SKIP
+0
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from caranx import _validate as v
+from caranx._io import atomic_write_bytes, atomic_write_text
+from caranx.design import Design
+from caranx.errors import ParameterError
+from caranx.world.behaviours import Behaviour, Event, turn_bias_rad
+from caranx.world.contact import (
+    ContactMonitor,
+    ContactParams,
+    contact_forces,
+    skin,
+    skin_kinematics,
+)
+from caranx.world.pool import World
+from caranx.world.sensors import SensorSampler, SensorSuite
+
+__all__ = ["TRAJECTORY_COLUMNS", "PoolOptions", "PoolResult", "simulate_pool"]
+
+
+@dataclass(frozen=True)
+class PoolOptions:
+    """How the pool is simulated.
+
+    Attributes
+    ----------
+    control_rate_hz : float
+        Rate of the behaviour loop (Hz); also the rate of the recorded trajectory.
+    contact_dt_s : float
+        Chunk over which contact forces are held (s); the control period must be a whole
+        number of chunks and a chunk a whole number of swimmer steps.
+    dt_s : float
+        Swimmer integration step (s).
+    method : str
+        Swimmer integrator (``euler``, ``heun``, ``rk4``).
+    mode : str
+        Swimmer joint mode (``prescribed`` or ``actuated``).
+    max_bias_rad : float
+        Total tail bend (sum of joint biases, rad) of a full turn (``turn = +-1``).
+    ramp_s : float
+        Time constant of gait changes (s).
+    contact : ContactParams
+    """
+
+    control_rate_hz: float = 25.0
+    contact_dt_s: float = 0.01
+    dt_s: float = 1e-3
+    method: str = "euler"
+    mode: str = "prescribed"
+    max_bias_rad: float = 1.6
+    ramp_s: float = 0.2
+    contact: ContactParams = field(default_factory=ContactParams)
+
+    def __post_init__(self) -> None:
+        v.positive("control_rate_hz", self.control_rate_hz, "Hz")
+        v.positive("contact_dt_s", self.contact_dt_s, "s")
+        v.positive("dt_s", self.dt_s, "s")
+        v.in_range("max_bias_rad", self.max_bias_rad, 0.0, math.pi, "rad")
+        v.positive("ramp_s", self.ramp_s, "s")
+        per = 1.0 / self.control_rate_hz
+        for name, big, small in (("control period", per, self.contact_dt_s),
+                                 ("contact_dt_s", self.contact_dt_s, self.dt_s)):
+            r = big / small
+            if r < 1 - 1e-9 or abs(r - round(r)) > 1e-6:
+                raise ParameterError(
+                    f"{name} ({big:g} s) must be a whole multiple of {small:g} s")
+
+    @property
+    def chunks_per_control(self) -> int:
+        """Contact chunks per control period."""
+        return round(1.0 / self.control_rate_hz / self.contact_dt_s)
+
+
+#: Columns of :meth:`PoolResult.to_csv`, before the per-sensor ranges.
+TRAJECTORY_COLUMNS = ("t_s", "x_m", "y_m", "psi_rad", "u_m_s", "turn", "speed", "stop",
+                      "pectoral_rad", "clearance_m")
+
+
+@dataclass(frozen=True)
+class PoolResult:
+    """A run in the pool.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,), s
+        Control instants.
+    pose : ndarray, shape (n, 3)
+        Head centre of mass (m) and heading (rad).
+    q : ndarray, shape (n, N), rad
+        Joint angles.
+    velocity : ndarray, shape (n, 3)
+        (xdot, ydot, psidot) of the head (m/s, rad/s).
+    ranges_m : ndarray, shape (n, S), m
+        IR readings the behaviour got (inf = nothing in range).
+    yaw_rad : ndarray, shape (n,), rad
+        IMU readings.
+    turn, speed, pectoral_rad : ndarray, shape (n,)
+        The behaviour's command at each instant.
+    stop : ndarray, shape (n,), bool
+    clearance_m : ndarray, shape (n,), m
+        Smallest signed distance from the skin to any wall or obstacle (negative = contact).
+    events : tuple of Event
+        In time order.
+    sensor_names : tuple of str
+    mode : str
+        Behaviour name.
+    seed : int or None
+    design : Design
+    world : World
+    suite : SensorSuite
+    options : PoolOptions
+    """
+
+    t: np.ndarray
+    pose: np.ndarray
+    q: np.ndarray
+    velocity: np.ndarray
+    ranges_m: np.ndarray
+    yaw_rad: np.ndarray
+    turn: np.ndarray
+    speed: np.ndarray
+    pectoral_rad: np.ndarray
+    stop: np.ndarray
+    clearance_m: np.ndarray
+    events: tuple[Event, ...]
+    sensor_names: tuple[str, ...]
+    mode: str
+    seed: int | None
+    design: Design
+    world: World
+    suite: SensorSuite
+    options: PoolOptions
+
+    # -- summary -----------------------------------------------------------------------
+    @property
+    def duration_s(self) -> float:
+        """Simulated time (s)."""
+        return float(self.t[-1] - self.t[0]) if len(self.t) > 1 else 0.0
+
+    @property
+    def distance_m(self) -> float:
+        """Path length of the head's centre of mass (m)."""
+        return float(np.sum(np.linalg.norm(np.diff(self.pose[:, :2], axis=0), axis=1)))
+
+    def count(self, kind: str) -> int:
+        """Number of events of a kind."""
+        return sum(1 for e in self.events if e.kind == kind)
+
+    @property
+    def collisions(self) -> int:
+        """Contact episodes with walls or obstacles."""
+        return self.count("collision")
+
+    @property
+    def detections(self) -> int:
+        """Times an IR sensor began to see something within range."""
+        return self.count("detection")
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON summary (``caranx pool --format json``)."""
+        kinds = sorted({e.kind for e in self.events})
+        speed = np.hypot(self.velocity[:, 0], self.velocity[:, 1])
+        return {
+            "mode": self.mode,
+            "world": self.world.name,
+            "design": self.design.name,
+            "seed": self.seed,
+            "duration_s": round(self.duration_s, 6),
+            "collisions": self.collisions,
+            "distance_m": round(self.distance_m, 4),
+            "detections": self.detections,
+            "mean_speed_m_s": round(float(speed.mean()), 4),
+            "min_clearance_m": round(float(self.clearance_m.min()), 4),
+            "event_counts": {k: self.count(k) for k in kinds},
+            "events": [e.to_dict() for e in self.events],
+        }
+
+    # -- files -------------------------------------------------------------------------
+    def columns(self) -> dict[str, np.ndarray]:
+        """Trajectory columns (time first)."""
+        cols = {
+            "t_s": self.t, "x_m": self.pose[:, 0], "y_m": self.pose[:, 1],
+            "psi_rad": self.pose[:, 2],
+            "u_m_s": np.hypot(self.velocity[:, 0], self.velocity[:, 1]),
+            "turn": self.turn, "speed": self.speed, "stop": self.stop.astype(float),
+            "pectoral_rad": self.pectoral_rad, "clearance_m": self.clearance_m,
+        }
+        for j in range(self.q.shape[1]):
+            cols[f"q{j + 1}_rad"] = self.q[:, j]
+        for i, name in enumerate(self.sensor_names):
+            cols[f"ir_{name}_m"] = self.ranges_m[:, i]
+        return cols
+
+    def to_csv(self, path: str | Path | None = None) -> str:
+        """The trajectory as CSV (``inf`` = nothing in range); written atomically if a path."""
+        cols = self.columns()
+        lines = [",".join(cols)]
+        data = np.column_stack(list(cols.values()))
+        for row in data:
+            lines.append(",".join("inf" if np.isinf(x) else f"{x:.6g}" for x in row))
+        text = "\n".join(lines) + "\n"
+        if path is not None:
+            atomic_write_text(path, text)
+        return text
+
+    def save(self, path: str | Path) -> Path:
+        """Save as ``.npz`` (arrays, events, the design, world and options as JSON)."""
+        import io
+
+        from caranx.design import design_to_dict
+        from caranx.world.pool import world_to_dict
+
+        meta = {
+            "events": [e.to_dict() for e in self.events],
+            "sensor_names": list(self.sensor_names),
+            "mode": self.mode,
+            "seed": self.seed,
+            "design": design_to_dict(self.design),
+            "world": world_to_dict(self.world),
+            "suite": self.suite.to_dict(),
+            "options": _options_to_dict(self.options),
+        }
+        arrays = {f.name: getattr(self, f.name) for f in fields(self)
+                  if isinstance(getattr(self, f.name), np.ndarray)}
+        buf = io.BytesIO()
+        np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
+        return atomic_write_bytes(path, buf.getvalue())
+
+    @classmethod
+    def load(cls, path: str | Path) -> PoolResult:
+        """Load a result written by :meth:`save`."""
+        from caranx.design import design_from_dict
+        from caranx.world.contact import ContactParams
+        from caranx.world.pool import world_from_dict
+        from caranx.world.sensors import sensor_suite_from_dict
+
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arrays = {k: z[k] for k in z.files if k != "meta"}
+        events = tuple(Event(e.pop("t"), e.pop("kind"), e) for e in meta["events"])
+        opt = dict(meta["options"])
+        opt["contact"] = ContactParams(**opt["contact"])
+        return cls(
+            **arrays,
+            events=events,
+            sensor_names=tuple(meta["sensor_names"]),
+            mode=meta["mode"],
+            seed=meta["seed"],
+            design=design_from_dict(meta["design"]),
+            world=world_from_dict(meta["world"]),
+            suite=sensor_suite_from_dict(meta["suite"]),
+            options=PoolOptions(**opt),
+        )
+
+
+def _options_to_dict(o: PoolOptions) -> dict[str, Any]:
+    d = {f.name: getattr(o, f.name) for f in fields(o)}
+    d["contact"] = {f.name: getattr(o.contact, f.name) for f in fields(o.contact)}
+    return d
+
+
+def simulate_pool(
+    design: Design,
+    world: World,
+    behaviour: Behaviour,
+    *,
+    duration_s: float,
+    seed: int | None = None,
+    rng: np.random.Generator | None = None,
+    options: PoolOptions | None = None,
+) -> PoolResult:
+    """Run the fish in the pool (see the module docstring).
+
+    Parameters
+    ----------
+    design : Design
+        The fish and its gait (the gait's frequency is ``speed = 1``).
+    world : World
+        Checked against the fish first: no run starts on a broken world.
+    behaviour : Behaviour
+        Reset at the start, so a behaviour object can be reused.
+    duration_s : float
+        Simulated time (s).
+    seed : int, optional
+        Seed of the run's random generator (sensor and IMU noise); ignored if ``rng`` given.
+    rng : numpy.random.Generator, optional
+    options : PoolOptions, optional
+    """
+    from caranx.swim import SwimSimulator
+
+    opts = options or PoolOptions()
+    duration = v.positive("duration_s", duration_s, "s")
+    fish = design.fish
+    world.check_fish(fish)
+    if rng is None:
+        rng = np.random.default_rng(seed)
+    suite = world.sensor_suite(fish)
+    behaviour.reset(suite)
+    sampler = SensorSampler(suite, rng)
+    sk = skin(fish, opts.contact)
+    monitor = ContactMonitor(world, sk)
+    n = fish.n_links
+
+    probe = SwimSimulator(design, dt=opts.dt_s, ramp_s=opts.ramp_s, method=opts.method,
+                          mode=opts.mode, record_dt=opts.contact_dt_s)
+    x0 = probe.x
+    x0[:3] = world.start.pose
+    sim = SwimSimulator(design, dt=opts.dt_s, ramp_s=opts.ramp_s, method=opts.method,
+                        mode=opts.mode, record_dt=opts.contact_dt_s, x0=x0)
+    f_gait = design.gait.wave.f
+    gait_bias = design.gait.bias_for(n)
+    shapes = world.shapes
+
+    period = 1.0 / opts.control_rate_hz
+    n_ctrl = math.ceil(duration / period - 1e-9)
+    rec: dict[str, list[Any]] = {k: [] for k in (
+        "t", "pose", "q", "velocity", "ranges", "yaw", "turn", "speed", "pect", "stop", "clear")}
+    events: list[Event] = []
+    odometry = 0.0
+    last_cmd: tuple[float, float, tuple[float, ...], bool] | None = None
+    clear_min = math.inf
+    for k in range(n_ctrl + 1):
+        st = sim.state
+        t = k * period
+        reading = sampler.read(t, shapes, st.pose, odometry_m=odometry)
+        cmd, evs = behaviour.step(reading)
+        events.extend(evs)
+        bias = tuple((gait_bias + turn_bias_rad(cmd.turn, n, opts.max_bias_rad)).tolist())
+        key = (cmd.speed, cmd.amplitude, bias, cmd.stop)
+        if key != last_cmd:
+            sim.command(f_hz=max(cmd.speed, 1e-3) * f_gait,
+                        amplitude=0.0 if cmd.stop or cmd.speed == 0 else cmd.amplitude,
+                        bias_rad=tuple(gait_bias) if cmd.stop else bias)
+            last_cmd = key
+        rec["t"].append(t)
+        rec["pose"].append(st.pose)
+        rec["q"].append(st.q)
+        rec["velocity"].append(st.velocity)
+        rec["ranges"].append(reading.ranges_m)
+        rec["yaw"].append(reading.yaw_rad)
+        rec["turn"].append(cmd.turn)
+        rec["speed"].append(cmd.speed)
+        rec["pect"].append(cmd.pectoral_rad)
+        rec["stop"].append(cmd.stop)
+        rec["clear"].append(clear_min if k > 0 else _clearance(world, sk, st))
+        if k == n_ctrl:
+            break
+        clear_min = math.inf
+        for c in range(opts.chunks_per_control):
+            st = sim.state
+            qd_full = np.concatenate([st.velocity, st.qd])
+            kin = skin_kinematics(sk, st.pose, st.q, qd_full)
+            _, forces, depth, surface, clearance = contact_forces(world, kin, opts.contact)
+            clear_min = min(clear_min, float(clearance.min()))
+            events.extend(monitor.update(t + c * opts.contact_dt_s, kin, depth, surface))
+            touching = np.flatnonzero(depth > 0)
+            sim.set_external_forces([(int(sk.body[i]), kin.points[i], forces[i])
+                                     for i in touching])
+            before = st.pose[:2].copy()
+            after = sim.advance(opts.contact_dt_s)
+            odometry += float(np.hypot(*(after.pose[:2] - before)))
+    events.sort(key=lambda e: e.t)
+    return PoolResult(
+        t=np.array(rec["t"]),
+        pose=np.array(rec["pose"]),
+        q=np.array(rec["q"]).reshape(-1, n),
+        velocity=np.array(rec["velocity"]),
+        ranges_m=np.array(rec["ranges"], dtype=float).reshape(-1, len(suite.ir)),
+        yaw_rad=np.array(rec["yaw"]),
+        turn=np.array(rec["turn"]),
+        speed=np.array(rec["speed"]),
+        pectoral_rad=np.array(rec["pect"]),
+        stop=np.array(rec["stop"], dtype=bool),
+        clearance_m=np.array(rec["clear"]),
+        events=tuple(events),
+        sensor_names=suite.names,
+        mode=getattr(behaviour, "name", type(behaviour).__name__),
+        seed=seed,
+        design=design,
+        world=world,
+        suite=suite,
+        options=opts,
+    )
+
+
+def _clearance(world: World, sk: Any, st: Any) -> float:
+    kin = skin_kinematics(sk, st.pose, st.q, np.zeros(3 + len(st.q)))
+    d, _ = world.clearance(kin.points)
+    return float(d.min())
