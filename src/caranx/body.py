@@ -43,10 +43,10 @@ from caranx.design import FishDesign
 from caranx.errors import ParameterError
 
 __all__ = [
-    "SegmentProfile",
     "BodyProfile",
-    "body_profile",
+    "SegmentProfile",
     "body_points_world",
+    "body_profile",
     "link_angles_world",
     "outline_world",
 ]
@@ -107,27 +107,26 @@ class BodyProfile:
                 f"s must lie on the body, in [0, {self.body_length_m:g}] m; got values in "
                 f"[{np.min(s):g}, {np.max(s):g}]"
             )
-        idx = np.clip(np.searchsorted(self.segment_start_m, s, side="right") - 1, 0,
-                      len(self.segments) - 1)
+        idx = np.clip(
+            np.searchsorted(self.segment_start_m, s, side="right") - 1, 0, len(self.segments) - 1
+        )
         return idx, s - self.segment_start_m[idx]
+
+    def _evaluate(self, s: Any, which: str) -> np.ndarray:
+        idx, xi = self._locate(s)
+        out = np.empty(np.shape(idx))
+        for i, seg in enumerate(self.segments):
+            mask = idx == i
+            out[mask] = np.interp(xi[mask], seg.xi_m, getattr(seg, which))
+        return out[()] if out.ndim == 0 else out
 
     def depth_at(self, s: Any) -> np.ndarray:
         """Depth (m) at arc length ``s`` from the nose (m); at a joint, the aft segment's."""
-        idx, xi = self._locate(s)
-        out = np.empty(np.shape(idx))
-        for i, seg in enumerate(self.segments):
-            mask = idx == i
-            out[mask] = seg.depth_at(xi[mask])
-        return out[()] if out.ndim == 0 else out
+        return self._evaluate(s, "depth_m")
 
     def width_at(self, s: Any) -> np.ndarray:
         """Width (m) at arc length ``s`` from the nose (m); at a joint, the aft segment's."""
-        idx, xi = self._locate(s)
-        out = np.empty(np.shape(idx))
-        for i, seg in enumerate(self.segments):
-            mask = idx == i
-            out[mask] = seg.width_at(xi[mask])
-        return out[()] if out.ndim == 0 else out
+        return self._evaluate(s, "width_m")
 
 
 def body_profile(fish: FishDesign) -> BodyProfile:
@@ -231,7 +230,9 @@ def outline_world(
     left_parts, right_parts = [], []
     for i, seg in enumerate(prof.segments):
         if i == 0:
-            xi = np.unique(np.concatenate([seg.xi_m, np.linspace(0, seg.length_m, samples_per_segment)]))
+            xi = np.unique(
+                np.concatenate([seg.xi_m, np.linspace(0, seg.length_m, samples_per_segment)])
+            )
             start = pts[..., 0, :]  # the nose; the head axis runs nose -> joint 1
             direction = ang[..., 0:1] + np.pi
         else:
