@@ -146,7 +146,8 @@ def test_autonomous_turns_at_least_min_turn_by_the_imu():
 
 
 def test_autonomous_turns_away_resumes_and_escapes():
-    a = Autonomous(AutonomousParams(clear_time_s=0.5, corner_range_m=0.15, escape_time_s=1.0))
+    a = Autonomous(AutonomousParams(clear_time_s=0.5, corner_range_m=0.15, escape_time_s=1.0,
+                                    min_turn_rad=0.0))
     a.reset(SUITE)
     cmd, ev = a.step(R(0.0))
     assert cmd.turn == 0.0 and ev == []
@@ -163,3 +164,11 @@ def test_autonomous_turns_away_resumes_and_escapes():
     assert cmd.turn == -1.0 and cmd.speed == a.params.escape_speed
     cmd, ev = a.step(R(2.1))
     assert [e.kind for e in ev] == ["escape_end", "turn_end"] and cmd.turn == 0.0
+
+
+def test_interlock_lets_the_fish_turn_out_of_an_obstacle_ahead():
+    il = Interlock((1, -1), pass_margin_m=0.2)
+    # A wall ahead, seen by both sensors, the right one nearer: a right turn is held, a left
+    # turn (towards the farther side, the way out) is allowed.
+    assert il.filter(R(0.0, left=0.3, right=0.2, odo=0.0), -1.0)[0] == 0.0
+    assert il.filter(R(0.1, left=0.3, right=0.2, odo=0.02), 1.0)[0] == 1.0

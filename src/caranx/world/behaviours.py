@@ -150,7 +150,8 @@ class Interlock:
     A side is blocked while a sensor on it (or a straight-ahead one) reads within
     ``trigger_range_m``; after the last sighting it stays blocked until the fish's odometry
     has advanced by the last range seen plus ``pass_margin_m`` (the obstacle is then behind the
-    sensor by ``pass_margin_m``, i.e. beside or behind the head).
+    sensor by ``pass_margin_m``, i.e. beside or behind the head). When both sides see
+    something at once (an obstacle ahead), the farther side is not blocked.
 
     Parameters
     ----------
@@ -172,10 +173,17 @@ class Interlock:
         self._holding = 0
 
     def blocked(self, reading: SensorReading) -> dict[int, bool]:
-        """Update the memory with a reading; which sides (+1, -1) are blocked now."""
+        """Update the memory with a reading; which sides (+1, -1) are blocked now.
+
+        When both sides see something at this instant the obstacle is ahead, not beside the
+        path: only the nearer side is blocked, so the turn towards the farther side (the way
+        out) is allowed.
+        """
         left, right = _side_ranges(self.sides, reading.ranges_m)
+        now = {}
         for side, r in ((1, left), (-1, right)):
-            if math.isfinite(r) and r <= self.trigger_range_m:
+            now[side] = math.isfinite(r) and r <= self.trigger_range_m
+            if now[side]:
                 self._last_seen[side] = (reading.odometry_m, r)
         out = {}
         for side in (1, -1):
@@ -184,6 +192,8 @@ class Interlock:
                 reading.odometry_m - seen[0] < seen[1] + self.pass_margin_m)
             if seen is not None and not out[side]:
                 del self._last_seen[side]
+        if now[1] and now[-1]:
+            out[1 if left > right else -1] = False
         return out
 
     def filter(self, reading: SensorReading, turn: float) -> tuple[float, list[Event]]:
@@ -244,10 +254,24 @@ class HeadingController:
 
 @dataclass(frozen=True)
 class AutonomousParams:
-    """Tuning of :class:`Autonomous` (see its docstring)."""
+    """Tuning of :class:`Autonomous`.
 
-    cruise_speed: float = 1.0
-    turn_speed: float = 0.8
+    Speeds are tail-beat frequency scales. A turn's strength is ``turn_min`` when the nearest
+    reading is at ``range_m`` rising linearly to ``turn_strength`` at 0 m; a turn ends when
+    every sensor has read clear for ``clear_time_s`` *and* the IMU says the fish has turned by
+    at least ``min_turn_rad`` since the turn began. While turning, a reading on the turning
+    side nearer than ``switch_range_m`` (and nearer than the other side) reverses the turn, at
+    most once per ``switch_hold_s`` (0 m: never). Both sides nearer than ``corner_range_m``, or
+    a turn longer than ``stuck_time_s``, start an escape: a full turn at ``escape_speed`` for
+    ``escape_time_s``, away from the nearer side.
+
+    The defaults were chosen by trial in the default pool with the paper's fish (see
+    docs/benchmarks.md): slow cruising (half the gait's frequency, about 0.2 m/s), full-bias
+    turns, at least 57 deg per avoidance turn.
+    """
+
+    cruise_speed: float = 0.5
+    turn_speed: float = 0.5
     turn_strength: float = 1.0
     turn_min: float = 1.0
     range_m: float = 0.40
@@ -256,10 +280,10 @@ class AutonomousParams:
     corner_range_m: float = 0.22
     stuck_time_s: float = 6.0
     escape_time_s: float = 2.5
-    escape_speed: float = 0.6
-    switch_range_m: float = 0.25
+    escape_speed: float = 0.4
+    switch_range_m: float = 0.0
     switch_hold_s: float = 1.0
-    min_turn_rad: float = 0.0
+    min_turn_rad: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("cruise_speed", "turn_speed", "escape_speed"):

@@ -207,16 +207,17 @@ class SensorSuite:
 
 
 def default_sensor_suite(fish: FishDesign) -> SensorSuite:
-    """Two forward-looking GP2Y0A21-type sensors 2 cm behind the nose, looking 12 deg out to
-    either side, 40 cm range (the thesis's suite, MODEL.md §8)."""
+    """Two forward-looking GP2Y0A21-type sensors 2 cm behind the nose, 30 % of the head's
+    width either side of its axis, looking 25 deg out to either side with a 20 deg beam,
+    40 cm range (the thesis's two sensors, MODEL.md §8; the angles are our choice)."""
     head = fish.head
     x = head.length_m - head.com_to_joint_m - 0.02
     y = 0.3 * head.width_m
-    common = {"beam_width_rad": math.radians(10.0), "n_rays": 5, "analog": "gp2y0a21"}
+    common = {"beam_width_rad": math.radians(20.0), "n_rays": 5, "analog": "gp2y0a21"}
     return SensorSuite(
         ir=(
-            IRSensor(name="left", x_m=x, y_m=y, angle_rad=math.radians(12.0), **common),
-            IRSensor(name="right", x_m=x, y_m=-y, angle_rad=math.radians(-12.0), **common),
+            IRSensor(name="left", x_m=x, y_m=y, angle_rad=math.radians(25.0), **common),
+            IRSensor(name="right", x_m=x, y_m=-y, angle_rad=math.radians(-25.0), **common),
         )
     )
 

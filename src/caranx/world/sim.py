@@ -86,7 +86,7 @@ class PoolOptions:
     dt_s: float = 1e-3
     method: str = "euler"
     mode: str = "prescribed"
-    max_bias_rad: float = 1.6
+    max_bias_rad: float = 2.0
     ramp_s: float = 0.2
     contact: ContactParams = field(default_factory=ContactParams)
 
