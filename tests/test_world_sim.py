@@ -1,0 +1,119 @@
+"""The pool on the free swimmer: autonomy without collisions, the remote interlock in a run,
+reproducibility, result files, and every N."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from caranx.body import body_points_world
+from caranx.presets import get_preset
+from caranx.world.behaviours import Autonomous, RemoteControl, RemoteParams, parse_commands
+from caranx.world.geometry import Box
+from caranx.world.pool import Obstacle, Pool, StartPose, World, default_world
+from caranx.world.sim import PoolResult, simulate_pool
+
+DESIGN = get_preset("paper")
+
+
+@pytest.mark.slow
+def test_two_minutes_autonomous_in_the_default_pool():
+    world = default_world(fish=DESIGN.fish)
+    res = simulate_pool(DESIGN, world, Autonomous(), duration_s=120.0, seed=0)
+    assert res.collisions == 0
+    assert res.clearance_m.min() > 0.0
+    # Keeps moving: at least half a metre in every 20 s.
+    for t0 in np.arange(0.0, 100.0 + 1e-9, 20.0):
+        k = (res.t >= t0) & (res.t <= t0 + 20.0)
+        seg = np.linalg.norm(np.diff(res.pose[k, :2], axis=0), axis=1).sum()
+        assert seg > 0.5, f"only {seg:.2f} m between {t0:g} and {t0 + 20:g} s"
+    # Turns away whenever something comes within range: at every instant a sensor reads an
+    # obstacle the command is a turn, and each turn starts away from the nearer side.
+    seen = np.isfinite(res.ranges_m).any(axis=1)
+    assert seen.sum() > 20 and res.detections > 10
+    assert np.all(res.turn[seen] != 0)
+    starts = [e for e in res.events if e.kind == "turn_start"]
+    assert len(starts) > 5
+    for e in starts:
+        left = e.details["left_m"] if e.details["left_m"] is not None else math.inf
+        right = e.details["right_m"] if e.details["right_m"] is not None else math.inf
+        if left != right:
+            assert e.details["direction"] == ("right" if left < right else "left")
+
+
+BOX = Box(1.6, 1.3, 0.3, 0.2)
+
+
+def _interlock_world():
+    return World(Pool(), (Obstacle("box", BOX),), StartPose(0.5, 0.9, 0.0), name="interlock")
+
+
+def _first_sighting(world):
+    straight = simulate_pool(DESIGN, world, RemoteControl(parse_commands("0 forward\n")),
+                             duration_s=4.0, seed=0)
+    k = np.flatnonzero(np.isfinite(straight.ranges_m[:, 0]))
+    assert len(k) > 0 and not np.isfinite(straight.ranges_m[k[0], 1])  # only the left sees it
+    return float(straight.t[k[0]])
+
+
+def test_remote_turn_towards_an_obstacle_is_held_until_passed_then_carried_out():
+    world = _interlock_world()
+    t_cmd = round(_first_sighting(world) + 0.2, 2)
+    cmds = parse_commands(f"0 forward\n{t_cmd} heading 90\n")
+    res = simulate_pool(DESIGN, world, RemoteControl(cmds), duration_s=t_cmd + 3.5, seed=0)
+    held = [e for e in res.events if e.kind == "turn_held"]
+    released = [e for e in res.events if e.kind == "turn_released"]
+    assert held[0].t == pytest.approx(t_cmd) and held[0].details["direction"] == "left"
+    assert released and released[0].t > t_cmd + 0.5
+    t_rel = released[0].t
+    during = (res.t >= t_cmd) & (res.t < t_rel - 1e-9)
+    assert np.all(res.turn[during] == 0.0)  # held back: swims on
+    # Released only once the obstacle is passed: the nose is beyond the box's far end.
+    k = int(np.searchsorted(res.t, t_rel))
+    nose = body_points_world(DESIGN.fish, res.pose[k], res.q[k])[0]
+    assert nose[0] > BOX.bounds()[2]
+    # Then carried out: the commanded heading is reached, without touching the box.
+    reached = [e for e in res.events if e.kind == "heading_reached"]
+    assert reached and reached[0].t > t_rel
+    assert res.pose[-1, 2] == pytest.approx(math.pi / 2, abs=0.35)
+    assert not [e for e in res.events if e.kind == "collision"]
+    # Without the interlock the same command turns at once.
+    free = simulate_pool(DESIGN, world, RemoteControl(cmds, RemoteParams(interlock=False)),
+                         duration_s=t_cmd + 0.2, seed=0)
+    assert free.turn[np.searchsorted(free.t, t_cmd)] > 0
+
+
+def test_runs_are_reproducible_from_a_seed(tmp_path):
+    world = default_world()
+    a = simulate_pool(DESIGN, world, Autonomous(), duration_s=6.0, seed=3)
+    b = simulate_pool(DESIGN, world, Autonomous(), duration_s=6.0, seed=3)
+    c = simulate_pool(DESIGN, world, Autonomous(), duration_s=6.0, seed=4)
+    assert np.array_equal(a.pose, b.pose) and np.array_equal(a.yaw_rad, b.yaw_rad)
+    assert a.events == b.events
+    assert not np.array_equal(a.yaw_rad, c.yaw_rad)  # different IMU noise
+    # Files: save/load round trip and the CSV's columns.
+    path = a.save(tmp_path / "run.npz")
+    back = PoolResult.load(path)
+    assert np.array_equal(back.pose, a.pose) and back.events == a.events
+    assert back.world == a.world and back.design == a.design and back.options == a.options
+    header = a.to_csv().splitlines()[0].split(",")
+    assert header[:3] == ["t_s", "x_m", "y_m"] and "ir_left_m" in header
+
+
+@pytest.mark.parametrize("n", [1, 2, 7])
+def test_any_number_of_links_swims_in_the_pool(n):
+    design = DESIGN.with_overrides(links_m=[0.25 / n] * n)
+    res = simulate_pool(design, default_world(), Autonomous(), duration_s=3.0, seed=0)
+    assert res.q.shape == (len(res.t), n)
+    assert res.distance_m > 0.1
+    assert np.all(np.isfinite(res.pose))
+
+
+def test_a_broken_world_never_starts():
+    from caranx.errors import ParameterError
+
+    bad = World(Pool(), (Obstacle("p", Box(0.55, 0.55, 0.1, 0.1)),), StartPose(0.45, 0.55))
+    with pytest.raises(ParameterError, match="start: "):
+        simulate_pool(DESIGN, bad, Autonomous(), duration_s=1.0, seed=0)
