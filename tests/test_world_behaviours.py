@@ -64,6 +64,8 @@ def test_interlock_holds_until_passed_then_releases():
     assert ev[0].details["direction"] == "left" and ev[0].details["range_m"] == 0.3
     # Right turns are not affected.
     assert il.filter(R(0.1, left=0.3, odo=1.02), -1.0)[0] == -1.0
+    # Course-keeping corrections (below min_turn) are never held.
+    assert il.filter(R(0.12, left=0.3, odo=1.02), 0.1)[0] == 0.1
     # Out of sight but not yet passed: 0.3 + 0.2 m must be swum after the last sighting
     # (at odometry 1.02 m).
     turn, ev = il.filter(R(1.0, odo=1.51), 1.0)
@@ -96,12 +98,14 @@ def test_remote_commands_speed_levels_and_heading():
     live.push("faster", t=0.0)
     live.push("faster", t=0.0)  # saturates at the top level
     cmd, ev = rc.step(R(0.0))
-    assert cmd.speed == 1.5 and [e.kind for e in ev] == ["command"] * 3
+    assert cmd.speed == 1.25 and [e.kind for e in ev] == ["command"] * 3
     live.push("heading", 90.0, t=1.0)
     cmd, _ = rc.step(R(1.0, yaw=0.0))
     assert cmd.turn == 1.0
     cmd, ev = rc.step(R(2.0, yaw=math.radians(88)))
-    assert cmd.turn == 0.0 and ev[0].kind == "heading_reached"
+    assert cmd.turn == pytest.approx(2 * math.radians(2)) and ev[0].kind == "heading_reached"
+    cmd, ev = rc.step(R(2.5, yaw=math.radians(95)))  # the course is kept, reached only once
+    assert cmd.turn == pytest.approx(-2 * math.radians(5)) and ev == []
     live.push("stop", t=3.0)
     live.push("pectoral", 20.0, t=3.0)
     cmd, _ = rc.step(R(3.0))
@@ -131,7 +135,7 @@ def test_autonomous_switches_when_the_turning_side_gets_close():
     a.reset(SUITE)
     assert a.step(R(0.0, left=0.3))[0].turn < 0
     cmd, ev = a.step(R(0.1, left=0.3, right=0.15))  # turning right into something near
-    assert cmd.turn > 0 and [e.kind for e in ev] == ["detection", "turn_switch"]
+    assert cmd.turn > 0 and [e.kind for e in ev] == ["turn_switch"]
     cmd, ev = a.step(R(0.2, left=0.12, right=0.3))  # held for switch_hold_s: no flip back
     assert cmd.turn > 0 and ev == []
 
@@ -152,7 +156,7 @@ def test_autonomous_turns_away_resumes_and_escapes():
     cmd, ev = a.step(R(0.0))
     assert cmd.turn == 0.0 and ev == []
     cmd, ev = a.step(R(0.1, left=0.3))  # something on the left: turn right
-    assert cmd.turn < 0 and [e.kind for e in ev] == ["detection", "turn_start"]
+    assert cmd.turn < 0 and [e.kind for e in ev] == ["turn_start"]
     cmd, _ = a.step(R(0.2, left=0.3, right=0.28))  # right nearer, but not close: kept
     assert cmd.turn < 0
     cmd, _ = a.step(R(0.3))
@@ -160,7 +164,7 @@ def test_autonomous_turns_away_resumes_and_escapes():
     cmd, ev = a.step(R(0.8))
     assert cmd.turn == 0.0 and [e.kind for e in ev] == ["turn_end"]
     cmd, ev = a.step(R(1.0, left=0.1, right=0.12))  # a corner
-    assert [e.kind for e in ev] == ["detection", "detection", "escape_start"]
+    assert [e.kind for e in ev] == ["escape_start"]
     assert cmd.turn == -1.0 and cmd.speed == a.params.escape_speed
     cmd, ev = a.step(R(2.1))
     assert [e.kind for e in ev] == ["escape_end", "turn_end"] and cmd.turn == 0.0

@@ -52,7 +52,7 @@ def _interlock_world():
 
 def _first_sighting(world):
     straight = simulate_pool(DESIGN, world, RemoteControl(parse_commands("0 forward\n")),
-                             duration_s=4.0, seed=0)
+                             duration_s=7.0, seed=0)
     k = np.flatnonzero(np.isfinite(straight.ranges_m[:, 0]))
     assert len(k) > 0 and not np.isfinite(straight.ranges_m[k[0], 1])  # only the left sees it
     return float(straight.t[k[0]])
@@ -62,7 +62,7 @@ def test_remote_turn_towards_an_obstacle_is_held_until_passed_then_carried_out()
     world = _interlock_world()
     t_cmd = round(_first_sighting(world) + 0.2, 2)
     cmds = parse_commands(f"0 forward\n{t_cmd} heading 90\n")
-    res = simulate_pool(DESIGN, world, RemoteControl(cmds), duration_s=t_cmd + 3.5, seed=0)
+    res = simulate_pool(DESIGN, world, RemoteControl(cmds), duration_s=t_cmd + 6.0, seed=0)
     held = [e for e in res.events if e.kind == "turn_held"]
     released = [e for e in res.events if e.kind == "turn_released"]
     assert held[0].t == pytest.approx(t_cmd) and held[0].details["direction"] == "left"
@@ -76,9 +76,10 @@ def test_remote_turn_towards_an_obstacle_is_held_until_passed_then_carried_out()
     assert nose[0] > BOX.bounds()[2]
     # Then carried out: the commanded heading is reached, without touching the box.
     reached = [e for e in res.events if e.kind == "heading_reached"]
-    assert reached and reached[0].t > t_rel
-    assert res.pose[-1, 2] == pytest.approx(math.pi / 2, abs=0.35)
-    assert not [e for e in res.events if e.kind == "collision"]
+    assert reached and t_rel < reached[0].t < t_rel + 3.0
+    k = int(np.searchsorted(res.t, reached[0].t))
+    assert res.pose[k, 2] == pytest.approx(math.pi / 2, abs=math.radians(10))
+    assert not [e for e in res.events if e.kind == "collision" and e.t < reached[0].t]
     # Without the interlock the same command turns at once.
     free = simulate_pool(DESIGN, world, RemoteControl(cmds, RemoteParams(interlock=False)),
                          duration_s=t_cmd + 0.2, seed=0)

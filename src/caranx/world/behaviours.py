@@ -12,10 +12,11 @@ yaw and its odometry estimate; never the world.
   ``escape_time_s``.
 * :class:`RemoteControl` — commands from a :class:`CommandTimeline` (a file) or a
   :class:`LiveCommands` stream (pushed from code): ``forward``, ``left``, ``right``, ``stop``,
-  ``faster``, ``slower``, ``pectoral <deg>``, ``heading <deg>`` (turn to this direction, by the
-  :class:`HeadingController`). Every turn passes through the :class:`Interlock`: a turn towards
-  a side on which an obstacle is sensed is held back (event ``turn_held``) until the obstacle
-  has been passed, then carried out (event ``turn_released``).
+  ``faster``, ``slower``, ``pectoral <deg>``, ``heading <deg>`` (turn to this direction and
+  keep it, by the :class:`HeadingController`, until the next steering command). Every turn
+  passes through the :class:`Interlock`: a turn towards a side on which an obstacle is sensed
+  is held back (event ``turn_held``) until the obstacle has been passed, then carried out
+  (event ``turn_released``).
 
 Turn sign: ``turn > 0`` turns the fish left (counter-clockwise, psi increasing), made by a
 *negative* joint bias (the tail bent to the left; positive joint angles bend it right).
@@ -161,12 +162,21 @@ class Interlock:
         How far behind the sensors an obstacle must be to count as passed (m).
     trigger_range_m : float
         Readings at or below this count as "obstacle sensed" (m); inf: any finite reading.
+    min_turn : float
+        Turns weaker than this (course-keeping corrections of the heading controller) are not
+        held back.
     """
 
     def __init__(
-        self, sides: Sequence[int], *, pass_margin_m: float, trigger_range_m: float = math.inf
+        self,
+        sides: Sequence[int],
+        *,
+        pass_margin_m: float,
+        trigger_range_m: float = math.inf,
+        min_turn: float = 0.25,
     ) -> None:
         self.sides = tuple(int(s) for s in sides)
+        self.min_turn = v.in_range("min_turn", min_turn, 0.0, 1.0)
         self.pass_margin_m = v.non_negative("pass_margin_m", pass_margin_m, "m")
         self.trigger_range_m = float(trigger_range_m)
         self._last_seen: dict[int, tuple[float, float]] = {}  # side -> (odometry, range)
@@ -199,7 +209,7 @@ class Interlock:
     def filter(self, reading: SensorReading, turn: float) -> tuple[float, list[Event]]:
         """The turn allowed (0 if held back) for a requested ``turn``, and events."""
         blocked = self.blocked(reading)
-        want = int(np.sign(turn))
+        want = int(np.sign(turn)) if abs(turn) >= self.min_turn else 0
         events: list[Event] = []
         if want != 0 and blocked[want]:
             if self._holding != want:
@@ -320,7 +330,6 @@ class Autonomous:
         self.mode = "cruise"  # cruise | turn | escape
         self._since = 0.0  # when the current mode began
         self._clear_since: float | None = None
-        self._seen = [False] * len(self.sides)
         self._last_direction = 1
         self._switched = -math.inf
         self._strength: float | None = None
@@ -339,11 +348,6 @@ class Autonomous:
         t = reading.t
         events: list[Event] = []
         seen = [r <= p.trigger_range_m and math.isfinite(r) for r in reading.ranges_m]
-        for i, (now, before) in enumerate(zip(seen, self._seen, strict=True)):
-            if now and not before:
-                events.append(Event(t, "detection", {
-                    "sensor": self.names[i], "range_m": round(reading.ranges_m[i], 4)}))
-        self._seen = seen
         left, right = _side_ranges(self.sides, [r if s else math.inf for r, s in
                                                 zip(reading.ranges_m, seen, strict=True)])
         anything = any(seen)
@@ -553,8 +557,8 @@ class RemoteParams:
     starting at ``start_level``; ``pass_margin_m`` is the interlock's (m).
     """
 
-    speed_levels: tuple[float, ...] = (0.5, 0.75, 1.0, 1.25, 1.5)
-    start_level: int = 2
+    speed_levels: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0, 1.25)
+    start_level: int = 1
     turn_strength: float = 1.0
     pass_margin_m: float = 0.25
     heading: HeadingController = field(default_factory=HeadingController)
@@ -593,6 +597,7 @@ class RemoteControl:
         self.stopped = False
         self.turn_request = 0.0
         self.target: float | None = None
+        self._reached = False
         self.pectoral_rad = 0.0
 
     def reset(self, suite: SensorSuite | None) -> None:
@@ -620,6 +625,7 @@ class RemoteControl:
         elif c.name == "heading":
             self.stopped, self.turn_request = False, 0.0
             self.target = math.radians(float(c.value))  # type: ignore[arg-type]
+            self._reached = False
         details: dict[str, Any] = {"command": c.name}
         if c.value is not None:
             details["value_deg"] = c.value
@@ -633,13 +639,11 @@ class RemoteControl:
         events = [self._apply(c, t) for c in self.stream.due(t)]
         turn = self.turn_request
         if self.target is not None:
-            if self.params.heading.reached(self.target, reading.yaw_rad):
+            if not self._reached and self.params.heading.reached(self.target, reading.yaw_rad):
                 events.append(Event(t, "heading_reached", {
                     "heading_deg": round(math.degrees(self.target), 3)}))
-                self.target = None
-                turn = 0.0
-            else:
-                turn = self.params.heading.turn(self.target, reading.yaw_rad)
+                self._reached = True
+            turn = self.params.heading.turn(self.target, reading.yaw_rad)
         if self.params.interlock:
             turn, held = self.interlock.filter(reading, turn)
             events.extend(held)

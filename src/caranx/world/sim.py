@@ -192,7 +192,8 @@ class PoolResult:
 
     @property
     def detections(self) -> int:
-        """Times an IR sensor began to see something within range."""
+        """Times an IR sensor began to see something within range (``detection`` events,
+        whatever the behaviour)."""
         return self.count("detection")
 
     def summary(self) -> dict[str, Any]:
@@ -358,10 +359,17 @@ def simulate_pool(
     odometry = 0.0
     last_cmd: tuple[float, float, tuple[float, ...], bool] | None = None
     clear_min = math.inf
+    seeing = [False] * len(suite.ir)
     for k in range(n_ctrl + 1):
         st = sim.state
         t = k * period
         reading = sampler.read(t, shapes, st.pose, odometry_m=odometry)
+        for i, r in enumerate(reading.ranges_m):
+            now = math.isfinite(r)
+            if now and not seeing[i]:
+                events.append(Event(t, "detection", {"sensor": suite.ir[i].name,
+                                                     "range_m": round(r, 4)}))
+            seeing[i] = now
         cmd, evs = behaviour.step(reading)
         events.extend(evs)
         bias = tuple((gait_bias + turn_bias_rad(cmd.turn, n, opts.max_bias_rad)).tolist())
