@@ -105,3 +105,21 @@ def test_no_contact_no_force_and_episode_counting():
     assert mon.update(0.6, kin_v, depth, surf) == []  # the same episode
     mon.update(0.7, kin, np.zeros_like(depth), surf)  # apart
     assert len(mon.update(0.8, kin_v, depth, surf)) == 1 and mon.count == 2
+
+
+def test_an_episode_lasts_until_the_skin_has_separated():
+    fish = _fish(4)
+    sk = skin(fish)
+    world = _world(1.14 + 0.1 - 0.01)
+    mon = ContactMonitor(world, sk, separation_m=0.005)
+
+    def at(x):
+        kin = skin_kinematics(sk, np.array([x, 0.9, 0.0]), np.zeros(4), np.zeros(7))
+        _, _, depth, surf, clear = contact_forces(world, kin, ContactParams())
+        return kin, depth, surf, clear
+
+    assert len(mon.update(0.0, *at(1.0))) == 1  # 1 cm in
+    assert mon.update(0.1, *at(0.988)) == []  # 2 mm clear: still the same episode
+    assert mon.update(0.2, *at(1.0)) == []
+    assert mon.update(0.3, *at(0.98)) == []  # 1 cm clear: the episode ends
+    assert len(mon.update(0.4, *at(1.0))) == 1 and mon.count == 2

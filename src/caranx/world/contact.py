@@ -228,21 +228,33 @@ def contact_forces(
 
 
 class ContactMonitor:
-    """Collision episodes from the contact state (mutable; one per run)."""
+    """Collision episodes from the contact state (mutable; one per run).
 
-    def __init__(self, world: Any, sk: Skin) -> None:
+    An episode with a surface begins when a skin point first penetrates it and ends only when
+    every skin point is at least ``separation_m`` away from it again, so a fish resting or
+    sliding along a wall is one collision, not one per tail beat.
+    """
+
+    def __init__(self, world: Any, sk: Skin, *, separation_m: float = 0.005) -> None:
         self.world = world
         self.skin = sk
+        self.separation_m = v.non_negative("separation_m", separation_m, "m")
         self._active: set[int] = set()
         self.count = 0
         self.max_depth_m = 0.0
 
     def update(self, t: float, kin: SkinKinematics, depth: np.ndarray,
-               surface: np.ndarray) -> list[Event]:
-        """Events of this instant: ``collision`` when contact with a surface begins."""
+               surface: np.ndarray, clearance: np.ndarray | None = None) -> list[Event]:
+        """Events of this instant: ``collision`` when contact with a surface begins.
+
+        ``clearance`` (P,), m, is each point's signed distance to its nearest surface; without
+        it an episode ends as soon as nothing penetrates.
+        """
         events = []
         touching = depth > 0
         now = {int(s) for s in surface[touching]}
+        near = now if clearance is None else {
+            int(s) for s in surface[clearance < self.separation_m]}
         for s in sorted(now - self._active):
             pts = np.flatnonzero(touching & (surface == s))
             i = int(pts[np.argmax(depth[pts])])
@@ -258,5 +270,5 @@ class ContactMonitor:
             self.count += 1
         if touching.any():
             self.max_depth_m = max(self.max_depth_m, float(depth.max()))
-        self._active = now
+        self._active = now | (self._active & near)
         return events

@@ -399,7 +399,8 @@ def simulate_pool(
             kin = skin_kinematics(sk, st.pose, st.q, qd_full)
             _, forces, depth, surface, clearance = contact_forces(world, kin, opts.contact)
             clear_min = min(clear_min, float(clearance.min()))
-            events.extend(monitor.update(t + c * opts.contact_dt_s, kin, depth, surface))
+            events.extend(monitor.update(t + c * opts.contact_dt_s, kin, depth, surface,
+                                         clearance))
             touching = np.flatnonzero(depth > 0)
             sim.set_external_forces([(int(sk.body[i]), kin.points[i], forces[i])
                                      for i in touching])

@@ -1,0 +1,51 @@
+"""Benchmark the pool simulation (issue 5). Run by hand:
+
+    python benchmarks/bench_pool.py
+
+Prints the wall-clock time of one simulated minute in the default pool (autonomous mode, the
+paper's fish, prescribed joints, dt = 1 ms, contact every 10 ms, control at 25 Hz), best and
+median of 3 after a warm-up run that compiles the swimmer's kernel, and the collisions,
+distance and detections of a 120 s autonomous run and of the shipped remote demo (16 s
+and 120 s).
+"""
+
+from __future__ import annotations
+
+import platform
+import statistics
+import time
+from importlib import resources
+
+from caranx import get_preset
+from caranx.world.behaviours import Autonomous, RemoteControl, load_commands
+from caranx.world.pool import default_world
+from caranx.world.sim import simulate_pool
+
+
+def main() -> None:
+    design = get_preset("paper")
+    world = default_world(fish=design.fish)
+    simulate_pool(design, world, Autonomous(), duration_s=1.0, seed=0)  # compile
+    times = []
+    for seed in range(3):
+        t0 = time.perf_counter()
+        simulate_pool(design, world, Autonomous(), duration_s=60.0, seed=seed)
+        times.append(time.perf_counter() - t0)
+    print(f"python {platform.python_version()} on {platform.machine()}")
+    print(f"one simulated minute: best {min(times):.2f} s, median {statistics.median(times):.2f} s"
+          f" of {len(times)}")
+    auto = simulate_pool(design, world, Autonomous(), duration_s=120.0, seed=0)
+    print(f"autonomous 120 s, seed 0: collisions {auto.collisions}, distance "
+          f"{auto.distance_m:.2f} m, detections {auto.detections}, smallest clearance "
+          f"{auto.clearance_m.min():.3f} m")
+    demo = resources.files("caranx.world").joinpath("data", "remote_demo.txt")
+    for duration in (16.0, 120.0):
+        remote = simulate_pool(design, world, RemoteControl(load_commands(str(demo))),
+                               duration_s=duration, seed=0)
+        print(f"remote demo {duration:g} s, seed 0: collisions {remote.collisions}, distance "
+              f"{remote.distance_m:.2f} m, detections {remote.detections}, held turns "
+              f"{remote.count('turn_held')}, released {remote.count('turn_released')}")
+
+
+if __name__ == "__main__":
+    main()
