@@ -35,6 +35,7 @@ def draw_world(world: Any, ax: Any = None) -> Any:
     ax.add_patch(Rectangle((0, 0), L, W, fill=True, facecolor="#e8f4fb", edgecolor="k", lw=2))
     for o in world.obstacles:
         s = o.shape
+        patch: Any
         if isinstance(s, Circle):
             patch = CirclePatch((s.x_m, s.y_m), s.radius_m)
         else:

@@ -621,7 +621,8 @@ class RemoteControl:
         elif c.name == "slower":
             self.level = max(self.level - 1, 0)
         elif c.name == "pectoral":
-            self.pectoral_rad = math.radians(float(np.clip(c.value, -90.0, 90.0)))
+            value = 0.0 if c.value is None else float(c.value)
+            self.pectoral_rad = math.radians(min(max(value, -90.0), 90.0))
         elif c.name == "heading":
             self.stopped, self.turn_request = False, 0.0
             self.target = math.radians(float(c.value))  # type: ignore[arg-type]

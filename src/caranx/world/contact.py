@@ -108,7 +108,9 @@ def skin(fish: FishDesign, params: ContactParams | None = None) -> Skin:
     p = params or ContactParams()
     prof = body_profile(fish)
     head = fish.head
-    body, along, lateral = [], [], []
+    body: list[int] = []
+    along: list[float] = []
+    lateral: list[float] = []
     for b, seg in enumerate(prof.segments):
         xi = np.linspace(0.0, seg.length_m, p.samples_per_body)
         half = 0.5 * seg.width_at(xi)

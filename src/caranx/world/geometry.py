@@ -372,10 +372,12 @@ def shapes_overlap(a: Shape, b: Shape) -> bool:
     """Whether two obstacles share any area (touching counts as overlapping)."""
     if isinstance(a, Circle) and isinstance(b, Circle):
         return bool(np.hypot(a.x_m - b.x_m, a.y_m - b.y_m) <= a.radius_m + b.radius_m)
-    if isinstance(a, Circle) or isinstance(b, Circle):
-        c, other = (a, b) if isinstance(a, Circle) else (b, a)
-        d, _ = other.signed_distance(c.centre[None, :])
-        return bool(d[0] <= c.radius_m)
+    if isinstance(a, Circle):
+        d, _ = b.signed_distance(a.centre[None, :])
+        return bool(d[0] <= a.radius_m)
+    if isinstance(b, Circle):
+        d, _ = a.signed_distance(b.centre[None, :])
+        return bool(d[0] <= b.radius_m)
     pa, pb = _as_polygon(a), _as_polygon(b)
     if _segments_intersect(*pa.edges(), *pb.edges()):
         return True

@@ -213,11 +213,11 @@ def default_sensor_suite(fish: FishDesign) -> SensorSuite:
     head = fish.head
     x = head.length_m - head.com_to_joint_m - 0.02
     y = 0.3 * head.width_m
-    common = {"beam_width_rad": math.radians(20.0), "n_rays": 5, "analog": "gp2y0a21"}
     return SensorSuite(
-        ir=(
-            IRSensor(name="left", x_m=x, y_m=y, angle_rad=math.radians(25.0), **common),
-            IRSensor(name="right", x_m=x, y_m=-y, angle_rad=math.radians(-25.0), **common),
+        ir=tuple(
+            IRSensor(name=name, x_m=x, y_m=side * y, angle_rad=side * math.radians(25.0),
+                     beam_width_rad=math.radians(20.0), n_rays=5, analog="gp2y0a21")
+            for name, side in (("left", 1.0), ("right", -1.0))
         )
     )
 
