@@ -39,9 +39,15 @@ def test_track_comparison_in_json(run_cli, tmp_path):
     out = tmp_path / "a"
     assert run_cli("pool", "--duration", "3", "--out", str(out))[0] == 0
     code, text, _ = run_cli("pool", "--duration", "3", "--track", str(out / "camera.csv"),
-                            "--format", "json")
+                            "--format", "json", "--out", str(tmp_path / "b"))
     tr = json.loads(text)["tracking"]
     assert code == 0 and tr["frames"] == 76 and 0 < tr["rms_error_m"] < 0.01
+    assert (tmp_path / "b" / "tracking_error.png").is_file()
+    # Shifted by 1 s the tracked run no longer matches: the error grows to the distance swum.
+    code, text, _ = run_cli("pool", "--duration", "3", "--track", str(out / "camera.csv"),
+                            "--track-offset", "1.0", "--format", "json")
+    shifted = json.loads(text)["tracking"]
+    assert code == 0 and shifted["frames"] == 51 and shifted["rms_error_m"] > 0.05
 
 
 def test_remote_mode_with_a_command_file(run_cli, tmp_path):

@@ -37,6 +37,10 @@ def pool(
         Path | None,
         typer.Option("--track", help="A tracking program's CSV of a real run to compare with."),
     ] = None,
+    track_offset: Annotated[
+        float,
+        typer.Option("--track-offset", help="Simulated time (s) of the tracked run's t = 0."),
+    ] = 0.0,
     out: Annotated[
         Path | None,
         typer.Option("--out", help="Folder for trajectory.csv, events.json, summary.json, "
@@ -77,12 +81,12 @@ def pool(
     if tracked is not None:
         from caranx.world.camera import compare_tracks
 
-        cmp = compare_tracks(tracked, res.t, res.pose)
+        cmp = compare_tracks(tracked, res.t, res.pose, t_offset_s=track_offset)
         data["tracking"] = {"frames": len(cmp.t), "rms_error_m": round(cmp.rms_m, 5),
                             "max_error_m": round(cmp.max_m, 5)}
     data["files"] = []
     if out is not None:
-        data["files"] = _write_outputs(res, out, data, seed, tracked)
+        data["files"] = _write_outputs(res, out, data, seed, tracked, track_offset)
     if format == "json":
         print_json(data)
         return
@@ -107,7 +111,7 @@ def _demo_commands() -> Path:
 
 
 def _write_outputs(res: Any, out: Path, data: dict[str, Any], seed: int,
-                   tracked: Any) -> list[str]:
+                   tracked: Any, track_offset: float) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -137,7 +141,7 @@ def _write_outputs(res: Any, out: Path, data: dict[str, Any], seed: int,
                 pool_width_m=res.world.pool.width_m)
     cam.to_csv(out / "camera.csv")
     files.append(str(out / "camera.csv"))
-    fig_out("top_view.png", top_view(res))
+    fig_out("top_view.png", top_view(res, tracked=tracked))
     fwd = forward_window(res)
     if fwd is not None:
         fig_out("snapshots_forward.png", snapshot_sequence(res, fwd, window_m=1.4))
@@ -145,7 +149,8 @@ def _write_outputs(res: Any, out: Path, data: dict[str, Any], seed: int,
     if trn is not None:
         fig_out("snapshots_turn.png", snapshot_sequence(res, trn, window_m=1.4))
     if tracked is not None:
-        fig_out("tracking_error.png", tracking_error_plot(compare_tracks(tracked, res.t, res.pose)))
+        cmp = compare_tracks(tracked, res.t, res.pose, t_offset_s=track_offset)
+        fig_out("tracking_error.png", tracking_error_plot(cmp))
     files.append(str(out / "summary.json"))
     atomic_write_text(out / "summary.json",
                       json.dumps({**data, "files": files}, indent=2, allow_nan=False) + "\n")

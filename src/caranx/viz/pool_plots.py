@@ -59,9 +59,10 @@ def _fish_outline(result: Any, k: int) -> np.ndarray:
 
 
 def top_view(result: Any, ax: Any = None, *, rays_every_s: float = 2.0,
-             outlines_every_s: float | None = None) -> Any:
+             outlines_every_s: float | None = None, tracked: Any = None) -> Any:
     """The pool, the head's path, fish outlines, the sensor rays (every ``rays_every_s``,
-    drawn to the reading or to max range) and the collisions. Returns the figure."""
+    drawn to the reading or to max range), the collisions, and optionally a tracked run
+    (:class:`~caranx.world.camera.TrackedRun`) overlaid. Returns the figure."""
     from caranx.world.sensors import sensor_rays
 
     fig = draw_world(result.world, ax)
@@ -87,6 +88,9 @@ def top_view(result: Any, ax: Any = None, *, rays_every_s: float = 2.0,
     for k in range(0, len(result.t), step):
         ol = _fish_outline(result, k)
         ax.fill(ol[:, 0], ol[:, 1], color="tab:blue", alpha=0.15, lw=0)
+    if tracked is not None:
+        tp = tracked.positions_m()
+        ax.plot(tp[:, 0], tp[:, 1], ".", color="tab:green", ms=1.5, label="tracked")
     cols = [e for e in result.events if e.kind == "collision"]
     if cols:
         ax.plot([e.details["x_m"] for e in cols], [e.details["y_m"] for e in cols], "x",
