@@ -12,11 +12,11 @@ from caranx.world.pool import default_world
 
 def test_autonomous_json_and_files(run_cli, tmp_path):
     out = tmp_path / "run"
-    code, text, err = run_cli("pool", "--duration", "4", "--seed", "2", "--out", str(out),
+    code, text, err = run_cli("pool", "--duration", "8", "--seed", "2", "--out", str(out),
                               "--format", "json")
     assert code == 0 and err == ""
     d = json.loads(text)
-    assert d["mode"] == "autonomous" and d["seed"] == 2 and d["duration_s"] == 4.0
+    assert d["mode"] == "autonomous" and d["seed"] == 2 and d["duration_s"] == 8.0
     assert isinstance(d["collisions"], int) and isinstance(d["detections"], int)
     assert d["distance_m"] > 0.2
     assert d["collisions"] == sum(e["kind"] == "collision" for e in d["events"])

@@ -10,12 +10,14 @@ import numpy as np
 __all__ = ["forward_window", "turn_window"]
 
 
-def forward_window(result: Any, *, span_s: float = 3.0, frames: int = 7) -> np.ndarray | None:
+def forward_window(result: Any, *, span_s: float = 5.0, frames: int = 7,
+                   skip_s: float = 2.0) -> np.ndarray | None:
     """Times (s) of ``frames`` snapshots over the first ``span_s`` of swimming with no turn
-    commanded and the tail beating, or None if the run has no such stretch."""
+    commanded and the tail beating, after the first ``skip_s`` (the start from rest), or None
+    if the run has no such stretch."""
     dt = float(result.t[1] - result.t[0])
     n = max(2, round(span_s / dt))
-    straight = (result.turn == 0) & ~result.stop & (result.speed > 0)
+    straight = (result.turn == 0) & ~result.stop & (result.speed > 0) & (result.t >= skip_s)
     run = 0
     for k, ok in enumerate(straight):
         run = run + 1 if ok else 0
