@@ -118,3 +118,23 @@ def test_a_broken_world_never_starts():
     bad = World(Pool(), (Obstacle("p", Box(0.55, 0.55, 0.1, 0.1)),), StartPose(0.45, 0.55))
     with pytest.raises(ParameterError, match="start: "):
         simulate_pool(DESIGN, bad, Autonomous(), duration_s=1.0, seed=0)
+
+
+def test_a_live_command_stream_driven_from_code():
+    from caranx.world.behaviours import LiveCommands
+
+    live = LiveCommands()
+    live.push("forward")
+    pushed: list[float] = []
+
+    def pilot(t, reading, pose):
+        if pose[0] > 0.9 and not pushed:  # past x = 0.9 m: turn right, now
+            live.push("right", t=t)
+            pushed.append(t)
+
+    res = simulate_pool(DESIGN, default_world(), RemoteControl(live), duration_s=6.0, seed=0,
+                        on_control=pilot)
+    assert len(pushed) == 1
+    k = int(np.searchsorted(res.t, pushed[0]))
+    assert np.all(res.turn[:k] == 0) and np.all(res.turn[k:] < 0)
+    assert res.pose[-1, 2] < res.pose[k, 2] - 1.0  # turned right (clockwise) by > 57 deg

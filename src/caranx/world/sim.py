@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -52,7 +53,7 @@ from caranx.world.contact import (
     skin_kinematics,
 )
 from caranx.world.pool import World
-from caranx.world.sensors import SensorSampler, SensorSuite
+from caranx.world.sensors import SensorReading, SensorSampler, SensorSuite
 
 __all__ = ["TRAJECTORY_COLUMNS", "PoolOptions", "PoolResult", "simulate_pool"]
 
@@ -308,6 +309,7 @@ def simulate_pool(
     seed: int | None = None,
     rng: np.random.Generator | None = None,
     options: PoolOptions | None = None,
+    on_control: Callable[[float, SensorReading, np.ndarray], None] | None = None,
 ) -> PoolResult:
     """Run the fish in the pool (see the module docstring).
 
@@ -325,6 +327,11 @@ def simulate_pool(
         Seed of the run's random generator (sensor and IMU noise); ignored if ``rng`` given.
     rng : numpy.random.Generator, optional
     options : PoolOptions, optional
+    on_control : callable, optional
+        Called as ``on_control(t, reading, head_pose)`` at every control instant before the
+        behaviour decides: the hook for a live command stream driven from code (push into a
+        :class:`~caranx.world.behaviours.LiveCommands` given to a
+        :class:`~caranx.world.behaviours.RemoteControl`).
     """
     from caranx.swim import SwimSimulator
 
@@ -370,6 +377,8 @@ def simulate_pool(
                 events.append(Event(t, "detection", {"sensor": suite.ir[i].name,
                                                      "range_m": round(r, 4)}))
             seeing[i] = now
+        if on_control is not None:
+            on_control(t, reading, st.pose.copy())
         cmd, evs = behaviour.step(reading)
         events.extend(evs)
         bias = tuple((gait_bias + turn_bias_rad(cmd.turn, n, opts.max_bias_rad)).tolist())
