@@ -6,13 +6,14 @@ Prints the wall-clock time of one simulated minute in the default pool (autonomo
 paper's fish, prescribed joints, dt = 1 ms, contact every 10 ms, control at 25 Hz), best and
 median of 3 after a warm-up run that compiles the swimmer's kernel, and the collisions,
 distance and detections of a 120 s autonomous run and of the shipped remote demo (16 s
-and 120 s).
+and 120 s). ``--seeds N`` instead runs the 120 s autonomous run for seeds 0..N-1 only.
 """
 
 from __future__ import annotations
 
 import platform
 import statistics
+import sys
 import time
 from importlib import resources
 
@@ -22,7 +23,22 @@ from caranx.world.pool import default_world
 from caranx.world.sim import simulate_pool
 
 
+def seeds(n: int) -> None:
+    design = get_preset("paper")
+    world = default_world(fish=design.fish)
+    for seed in range(n):
+        r = simulate_pool(design, world, Autonomous(), duration_s=120.0, seed=seed)
+        where = [(round(e.t, 2), e.details["surface"], e.details["part"])
+                 for e in r.events if e.kind == "collision"]
+        print(f"autonomous 120 s, seed {seed}: collisions {r.collisions} {where}, distance "
+              f"{r.distance_m:.2f} m, detections {r.detections}, smallest clearance "
+              f"{r.clearance_m.min():.3f} m", flush=True)
+
+
 def main() -> None:
+    if "--seeds" in sys.argv:
+        seeds(int(sys.argv[sys.argv.index("--seeds") + 1]))
+        return
     design = get_preset("paper")
     world = default_world(fish=design.fish)
     simulate_pool(design, world, Autonomous(), duration_s=1.0, seed=0)  # compile
