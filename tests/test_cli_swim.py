@@ -31,8 +31,13 @@ def test_swim_turns_with_bias_and_writes_files(run_cli, tmp_path):
     d = json.loads(out)
     assert d["f_hz"] == 1.2 and d["c1"] == 0.25 and d["bias_deg"] == [10.0] * 4
     assert d["metrics"]["turning_radius_m"] > 0
-    for name in ("trajectory.csv", "path.png", "speed.png", "forces.png", "metrics.json"):
+    for name in ("trajectory.csv", "forces.csv", "path.png", "speed.png", "forces.png",
+                 "metrics.json"):
         assert (tmp_path / name).stat().st_size > 0
+    forces = np.genfromtxt(tmp_path / "forces.csv", delimiter=",", names=True)
+    parts = sum(forces[f"{b}_reactive_fwd_n"] for b in ("head", "link1", "link2", "link3",
+                                                          "link4"))
+    assert np.allclose(parts, forces["thrust_n"], rtol=1e-6, atol=1e-8)  # %.8g in the file
     saved = json.loads((tmp_path / "metrics.json").read_text())
     assert saved["metrics"] == d["metrics"]
     traj = np.loadtxt(tmp_path / "trajectory.csv", delimiter=",", skiprows=1)
@@ -43,6 +48,9 @@ def test_swim_actuated_text(run_cli):
     code, out, _ = run_cli("swim", "--duration", "4", "--mode", "actuated", "--fluid", "resistive")
     assert code == 0
     assert "speed" in out and "Strouhal" in out and "actuated" in out
+    code, out, _ = run_cli("swim", "--duration", "4", "--mode", "actuated", "--servo", "pid",
+                           "--format", "json")
+    assert code == 0 and json.loads(out)["servo"] == "pid"
 
 
 def test_swim_errors_are_one_line(run_cli):
@@ -51,3 +59,19 @@ def test_swim_errors_are_one_line(run_cli):
         code, out, err = run_cli("swim", *args)
         assert code == 2 and out == ""
         assert err.startswith("caranx: error:") and word in err and len(err.splitlines()) == 1
+
+
+def test_reproduce_swim_steps(tmp_path):
+    from caranx.presets import get_preset
+    from caranx.report.reproduce import reproduce
+
+    res = reproduce(get_preset("paper"), tmp_path, quick=True, only=["swim", "turning"])
+    assert res.ok, [o.error for o in res.failed]
+    study = json.loads((tmp_path / "swim" / "speed_vs_f.json").read_text())
+    speeds = [m["speed_mps"] for m in study["metrics"]]
+    assert speeds == sorted(speeds) and speeds[0] > 0
+    turn = json.loads((tmp_path / "swim" / "turning_vs_bias.json").read_text())
+    radii = [m["turning_radius_m"] for m in turn["metrics"]]
+    assert radii[0] > radii[1] > 0
+    assert (tmp_path / "figures" / "swim_path.png").exists()
+    assert "fish swims" in (tmp_path / "summary.md").read_text()

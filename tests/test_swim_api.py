@@ -177,6 +177,9 @@ def test_options_are_validated(paper):
         ({"dt": 1e-3, "record_dt": 0.0015}, "record_dt"),
         ({"fluid": "air"}, "fluid"),
         ({"source": "spline"}, "source"),
+        ({"servo": "stepper"}, "servo"),
+        ({"mode": "actuated", "method": "adaptive"}, "adaptive"),
+        ({"mode": "actuated", "servo": "pid", "pid_kp": -1.0}, "kp"),
     ):
         with pytest.raises(ParameterError, match=match):
             simulate_swim(paper, 0.1, **kwargs)
@@ -202,10 +205,12 @@ def test_divergence_raises_with_time_and_state(paper):
 @pytest.mark.parametrize("n_links", [1, 2, 7])
 def test_any_number_of_links_swims(n_links):
     d = get_preset("paper").with_overrides(links_m=[0.25 / n_links] * n_links)
-    for mode in ("prescribed", "actuated"):
-        res = simulate_swim(d, 3.0, mode=mode)
+    for mode, servo in (("prescribed", "hobby"), ("actuated", "hobby"), ("actuated", "pd"),
+                        ("actuated", "pid")):
+        res = simulate_swim(d, 3.0, mode=mode, servo=servo)
         assert res.q.shape[1] == 3 + n_links and res.joint_torque.shape[1] == n_links
         assert np.all(np.isfinite(res.q))
+        assert res.metrics(settle_s=1.0).speed_mps > 0
 
 
 def test_actuated_servos_track_the_gait(paper):
@@ -231,3 +236,32 @@ def test_batch_equals_single_runs(paper):
     assert speeds[0] < speeds[1] < speeds[2]
     with pytest.raises(ParameterError, match="different fish"):
         simulate_batch([paper, paper.with_overrides(links_m=[0.1, 0.15])], 1.0)
+
+
+@pytest.mark.parametrize("module", ["caranx.swim.simulate", "caranx.swim.result",
+                                    "caranx.swim.studies"])
+def test_docstring_examples_run(module):
+    import doctest
+    import importlib
+
+    res = doctest.testmod(importlib.import_module(module))
+    assert res.attempted > 0 and res.failed == 0
+
+
+def test_window_and_motion_for_the_animations(paper):
+    res = simulate_swim(paper, 3.0, record_dt=0.02)
+    w = res.window(2.0)
+    assert w.t[0] == pytest.approx(2.0) and w.t[-1] == pytest.approx(3.0)
+    assert np.array_equal(w.points_world, res.points_world[res.t >= 2.0 - 1e-12])
+    motion = w.to_motion()
+    assert motion.q.shape == (w.t.size, 4) and motion.link_forces.shape == (w.t.size, 4, 2)
+    # world-frame link forces: their sum plus the head's equals the total fluid force
+    from caranx.swim.model import body_forces, kinematics
+
+    p = swim_params(paper.fish)
+    i = 7
+    bf = body_forces(p, kinematics(p, w.q[i], w.qd[i]), w.qdd[i])
+    links = (bf.reactive_force + bf.resistive_force)[1:]
+    assert np.allclose(motion.link_forces[i], links, atol=1e-12)
+    with pytest.raises(ParameterError, match="window"):
+        res.window(5.0)

@@ -17,6 +17,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from caranx.control.pid import pid_kernel as _pid_lazy
+from caranx.control.servo import servo_kernel as _servo_lazy
 from caranx.swim._kernel_layout import (
     G_A0,
     G_A1,
@@ -57,6 +59,11 @@ from caranx.swim.params import (
     XFORE,
 )
 
+#: issue 3's hobby-servo tick (50 Hz latched command, position loop, torque-speed envelope)
+_servo_tick = _servo_lazy.compiled
+#: issue 3's discrete PID tick (filtered derivative, clamping anti-windup, saturation)
+_pid_tick = _pid_lazy.compiled
+
 # Re-association and contraction only: no "no-NaN" assumption, so divergence checks survive.
 _FAST = {"contract", "reassoc", "arcp"}
 _SQ06 = math.sqrt(0.6)
@@ -80,10 +87,11 @@ def make_work(n_links: int) -> tuple:
         np.zeros((n, n)),  # sub-matrix for the solve
         np.zeros(n),  # sub rhs
         np.zeros(n, dtype=np.int64),  # free index list
+        np.zeros((n, 4)),  # Jacobian columns of one body
     )
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _kin(q, qd, bodies, pts, vel, bia, tn, om, com):
     nb = bodies.shape[0]
     phi = q[2] + math.pi
@@ -121,7 +129,7 @@ def _kin(q, qd, bodies, pts, vel, bia, tn, om, com):
         com[b, 5] = bia[b, 1] - co * w * w * s
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _point_force(Q, pts, px, py, nang, fx, fy):
     """Add the generalised force of a world force (fx, fy) at (px, py) moved by the first
     ``nang`` angle coordinates (psi, q_1, ...)."""
@@ -133,7 +141,7 @@ def _point_force(Q, pts, px, py, nang, fx, fy):
         Q[2 + i] += rx * fy - ry * fx
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
     """Normal resistive force and moment on body b; segments are sorted by body and body b's
     start at row k0. Returns (F, T, next k0)."""
@@ -146,6 +154,7 @@ def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
         x1 = segs[k, 2]
         h0 = segs[k, 3]
         h1 = segs[k, 4]
+        slope = (h1 - h0) / (x1 - x0)
         xr = x1
         split = False
         if omg != 0.0:
@@ -164,7 +173,7 @@ def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
             half = 0.5 * (c - a)
             for gi in range(3):
                 xi = a + (_GX[gi] + 1.0) * half
-                hh = h0 + (h1 - h0) * (xi - x0) / (x1 - x0)
+                hh = h0 + slope * (xi - x0)
                 w = wc + omg * xi
                 f = -0.5 * rho * cd * hh * abs(w) * w
                 F += half * _GW[gi] * f
@@ -173,7 +182,7 @@ def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
     return F, T, k
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext_force, work,
           applied, full):
     """Solve the free accelerations in place in ``qdd`` (known entries kept) and write the
@@ -183,7 +192,7 @@ def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext
 
     ``mdiag`` (n,) is added to the diagonal of M for the solve only: the implicit part of the
     servo loop (``kp dt^2 + kd dt``) in the semi-implicit step; zeros otherwise."""
-    M, Q, pts, vel, bia, tn, om, com, S, r, idx = work
+    M, Q, pts, vel, bia, tn, om, com, S, r, idx, cols = work
     nb = bodies.shape[0]
     n = nb + 2
     N = nb - 1
@@ -216,29 +225,29 @@ def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext
         m1 = bodies[b, M1] if react else 0.0
         m2 = bodies[b, M2] if react else 0.0
         an_bias = nx * ax + ny * ay
-        # columns: 0 -> (1, 0), 1 -> (0, 1), 2 + i -> perp(C - pivot_i)
-        for r_ in range(min(na + 2, rmax)):
-            if r_ == 0:
-                jrx, jry, gr, er = 1.0, 0.0, nx, 0.0
-            elif r_ == 1:
-                jrx, jry, gr, er = 0.0, 1.0, ny, 0.0
-            else:
-                px = cx - pts[r_ - 2, 0]
-                py = cy - pts[r_ - 2, 1]
-                jrx, jry, gr, er = -py, px, tx * px + ty * py, 1.0
+        # columns: 0 -> (1, 0), 1 -> (0, 1), 2 + i -> perp(C - pivot_i); per column the
+        # CoM Jacobian (jx, jy), its normal part g = n . J and the angular part e
+        nc = na + 2
+        cols[0, 0], cols[0, 1], cols[0, 2], cols[0, 3] = 1.0, 0.0, nx, 0.0
+        cols[1, 0], cols[1, 1], cols[1, 2], cols[1, 3] = 0.0, 1.0, ny, 0.0
+        for c_ in range(2, nc):
+            px = cx - pts[c_ - 2, 0]
+            py = cy - pts[c_ - 2, 1]
+            cols[c_, 0] = -py
+            cols[c_, 1] = px
+            cols[c_, 2] = tx * px + ty * py
+            cols[c_, 3] = 1.0
+        ie = inertia + m2
+        for r_ in range(min(nc, rmax)):
+            jrx, jry, gr, er = cols[r_, 0], cols[r_, 1], cols[r_, 2], cols[r_, 3]
             Q[r_] -= m * (jrx * ax + jry * ay) + (m0 * gr + m1 * er) * an_bias
-            for c_ in range(r_, na + 2):
-                if c_ == 0:
-                    jcx, jcy, gc, ec = 1.0, 0.0, nx, 0.0
-                elif c_ == 1:
-                    jcx, jcy, gc, ec = 0.0, 1.0, ny, 0.0
-                else:
-                    px = cx - pts[c_ - 2, 0]
-                    py = cy - pts[c_ - 2, 1]
-                    jcx, jcy, gc, ec = -py, px, tx * px + ty * py, 1.0
-                val = (m * (jrx * jcx + jry * jcy) + inertia * er * ec
-                       + m0 * gr * gc + m1 * (gr * ec + er * gc) + m2 * er * ec)
-                M[r_, c_] += val
+            a1 = m * jrx
+            a2 = m * jry
+            a3 = m0 * gr + m1 * er
+            a4 = m1 * gr + ie * er
+            for c_ in range(r_, nc):
+                M[r_, c_] += (a1 * cols[c_, 0] + a2 * cols[c_, 1] + a3 * cols[c_, 2]
+                              + a4 * cols[c_, 3])
         # body wrench (world force at the CoM and moment)
         vx = com[b, 2] - cux
         vy = com[b, 3] - cuy
@@ -360,7 +369,7 @@ def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext
             applied[i] = s
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _ramp(x0, x1, xd0, s, e, tau):
     """Critically damped ramp: value, rate, acceleration (see caranx.swim.gait)."""
     A = x0 - x1
@@ -371,7 +380,7 @@ def _ramp(x0, x1, xd0, s, e, tau):
     return x, xd, xdd
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def gait_eval(t, g, cr, ci, N, q, qd, qdd):
     """Joint reference at time t into q[3:], qd[3:], qdd[3:] (see caranx.swim.gait)."""
     tau = g[G_TAU]
@@ -386,6 +395,7 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
     c1 = math.cos(ang)
     s1 = math.sin(ang)
     H = cr.shape[0]
+    # Theta, dTheta/dphi and d2Theta/dphi2 per joint (in q, qd, qdd), then the chain rule
     for j in range(N):
         q[3 + j] = 0.0
         qd[3 + j] = 0.0
@@ -396,12 +406,17 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
         wh = 2.0 * math.pi * h
         for j in range(N):
             th = cr[h, j] * ch - ci[h, j] * sh
-            dth = wh * (-cr[h, j] * sh - ci[h, j] * ch)
-            ddth = -wh * wh * th
-            q[3 + j] += a * th
-            qd[3 + j] += ad * th + a * dth * f
-            qdd[3 + j] += add * th + 2.0 * ad * dth * f + a * (ddth * f * f + dth * fdot)
+            q[3 + j] += th
+            qd[3 + j] += wh * (-cr[h, j] * sh - ci[h, j] * ch)
+            qdd[3 + j] -= wh * wh * th
         ch, sh = ch * c1 - sh * s1, sh * c1 + ch * s1
+    for j in range(N):
+        th = q[3 + j]
+        dth = qd[3 + j]
+        ddth = qdd[3 + j]
+        q[3 + j] = a * th
+        qd[3 + j] = ad * th + a * dth * f
+        qdd[3 + j] = add * th + 2.0 * ad * dth * f + a * (ddth * f * f + dth * fdot)
     for j in range(N):
         b, bd, bdd = _ramp(g[G_HEAD + j], g[G_HEAD + N + j], g[G_HEAD + 2 * N + j], s, e, tau)
         q[3 + j] += b
@@ -409,20 +424,31 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
         qdd[3 + j] += bdd
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST, error_model="numpy")
 def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-           ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied, mdiag, hdt,
-           full):
+           ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied, mdiag, hdt,
+           full, smodel, sparams, sstate):
     """State derivative dx of x = [q, qd]. In prescribed mode the joint entries of x are
     overwritten by the gait first. Returns nothing; ``qdd``/``applied`` hold the solve.
 
     ``hdt > 0`` makes the servo loop linearly implicit for a semi-implicit Euler step of
     that size: an unsaturated servo's torque is evaluated at the end of the step,
     ``tau(t + h) = tau - kp h qd - (kp h^2 + kd h) qdd``, which keeps the stiff servo loop on
-    a caudal fin's small effective inertia stable at a 1 ms step."""
+    a caudal fin's small effective inertia stable at a 1 ms step.
+
+    ``smodel`` 0: the PD servo of ``servo``; 1: issue 3's hobby servo, whose duty was latched
+    by :func:`caranx.control.servo.servo_kernel` at the step's start (``sstate[:, 3]``):
+    ``tau = clip(ts duty - ts qd / w0, -ts, ts)`` with its back-EMF damping implicit;
+    2: issue 3's PID (:func:`caranx.control.pid.pid_kernel`), ticked at the step's start on
+    the angle error, its output (``sstate[:, 8]``) held and clipped to the motor's
+    torque-speed envelope. Servo arrays: ``sparams`` (N, 20) = servo_params_array (14
+    columns) then pid_gains_array (6); ``sstate`` (N, 9) = servo memory (4), PID memory (4),
+    held PID torque (1)."""
     n = x.shape[0] // 2
     N = n - 3
-    gait_eval(t, g, cr, ci, N, qref, qdref, qddref)
+    if tref[0] != t:  # the reference is cached for the last time it was evaluated at
+        gait_eval(t, g, cr, ci, N, qref, qdref, qddref)
+        tref[0] = t
     q = x[:n]
     qd = x[n:]
     for i in range(n):
@@ -434,6 +460,24 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
             q[j] = qref[j]
             qd[j] = qdref[j]
             qdd[j] = qddref[j]
+    elif smodel == 2:
+        for j in range(N):  # PID torque held since the step's tick, through the motor envelope
+            ts = sparams[j, 12]
+            r = qd[3 + j] / sparams[j, 13]
+            hi = min(ts, ts * (1.0 - r))
+            lo = max(-ts, -ts * (1.0 + r))
+            tau[3 + j] = min(max(sstate[j, 8], lo), hi)
+    elif smodel == 1:
+        for j in range(N):
+            ts = sparams[j, 12]
+            c = ts / sparams[j, 13]
+            u = ts * sstate[j, 3] - c * qd[3 + j]
+            if -ts < u < ts:
+                tau[3 + j] = u
+                if hdt > 0.0:
+                    mdiag[3 + j] = c * hdt
+            else:
+                tau[3 + j] = min(max(u, -ts), ts)
     else:
         for j in range(N):
             lo = servo[j, 3]
@@ -460,17 +504,22 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
         dx[n + i] = qdd[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, ci, servo,
         bodies, segs, sc, ext_body, ext_loc, ext_force, max_abs,
-        rec_t, rec_x, rec_qdd, rec_applied, rec_tau):
+        rec_t, rec_x, rec_qdd, rec_applied, rec_tau, smodel, sparams, sstate):
     """Advance ``x`` in place by ``nsteps`` fixed steps from global step ``step0`` (time
     ``step0 dt``); record at the global steps that are multiples of ``rec_every`` (the
-    chunk's first state only when ``skip_first`` is 0). Returns the status code."""
+    chunk's first state only when ``skip_first`` is 0). Returns the status code.
+
+    With the hobby servo (``smodel == 1``) the servo is ticked at the start of a step when a
+    frame or loop tick is due, with the gait's angle as its command; with the PID
+    (``smodel == 2``) the PID is ticked at the start of every step (its sample period is dt).
+    ``sstate`` (see :func:`_deriv`) is their memory, updated in place."""
     n = x.shape[0] // 2
     work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
             np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
-            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64))
+            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros((n, 4)))
     k1 = np.zeros(2 * n)
     k2 = np.zeros(2 * n)
     k3 = np.zeros(2 * n)
@@ -483,14 +532,18 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     applied = np.zeros(n)
     tau = np.zeros(n)
     mdiag = np.zeros(n)
+    sout = np.zeros(n - 3)
+    err = np.zeros(n - 3)
+    tref = np.full(1, np.nan)
     irec = 0
     t = step0 * dt
     for step in range(nsteps + 1):
         if ((step0 + step) % rec_every == 0 and irec < rec_t.shape[0]
                 and not (step == 0 and skip_first != 0)):
             _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, True)
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
+                   mdiag, 0.0, True,
+                   smodel, sparams, sstate)
             rec_t[irec] = t
             for i in range(2 * n):
                 rec_x[irec, i] = x[i]
@@ -501,10 +554,32 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
             irec += 1
         if step == nsteps:
             break
+        if mode == 1 and smodel == 2:
+            if tref[0] != t:
+                gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+                tref[0] = t
+            for j in range(n - 3):
+                ref = min(max(qref[3 + j], sparams[j, 8]), sparams[j, 9])
+                err[j] = ref - x[3 + j]
+            _pid_tick(sstate[:, 4:8], sparams[:, 14:20], err, dt, sout)
+            for j in range(n - 3):
+                sstate[j, 8] = sout[j]
+        if mode == 1 and smodel == 1:
+            due = False  # the tick changes the servo's memory only when a frame or loop is due
+            for j in range(n - 3):
+                if t + 1e-9 >= sstate[j, 0] or t + 1e-9 >= sstate[j, 2]:
+                    due = True
+            if due:
+                if tref[0] != t:
+                    gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+                    tref[0] = t
+                _servo_tick(sstate[:, :4], sparams[:, :14], t, x[3:n], x[n + 3 :], qref[3:],
+                            sout)
         if method == 0:
             _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, dt, False)
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
+                   mdiag, dt, False,
+                   smodel, sparams, sstate)
             for i in range(n):
                 x[n + i] += dt * k1[n + i]
                 x[i] += dt * x[n + i]
@@ -512,41 +587,50 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
             for i in range(2 * n):
                 xs[i] = x[i]
             _deriv(t, xs, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + dt * k1[i]
             _deriv(t + dt, xs, k2, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 x[i] += 0.5 * dt * (k1[i] + k2[i])
         else:
             for i in range(2 * n):
                 xs[i] = x[i]
             _deriv(t, xs, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + 0.5 * dt * k1[i]
             _deriv(t + 0.5 * dt, xs, k2, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + 0.5 * dt * k2[i]
             _deriv(t + 0.5 * dt, xs, k3, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 xs[i] = x[i] + dt * k3[i]
             _deriv(t + dt, xs, k4, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, qdd, applied,
-                   mdiag, 0.0, False)
+                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
+                   mdiag, 0.0, False,
+                   smodel, sparams, sstate)
             for i in range(2 * n):
                 x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         t = (step0 + step + 1) * dt
-        if mode == 0:  # joints sit exactly on the gait at the step's end
+        if mode == 0 and (method != 0 or step == nsteps - 1):
+            # joints sit exactly on the gait at the step's end (the Euler step writes them
+            # at the start of the next step anyway)
             gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
+            tref[0] = t
             for j in range(3, n):
                 x[j] = qref[j]
                 x[n + j] = qdref[j]
@@ -559,14 +643,14 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, ext_loc,
-               ext_force):
+               ext_force, smodel, sparams, sstate):
     """One state derivative (for the adaptive integrator and the tests)."""
     n = x.shape[0] // 2
     work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
             np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
-            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64))
+            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros((n, 4)))
     xs = x.copy()
     dx = np.zeros(2 * n)
     out = np.zeros((4, n))
@@ -577,8 +661,10 @@ def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, e
     applied = np.zeros(n)
     tau = np.zeros(n)
     mdiag = np.zeros(n)
+    tref = np.full(1, np.nan)
     _deriv(t, xs, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc, ext_body, ext_loc,
-           ext_force, work, qref, qdref, qddref, qdd, applied, mdiag, 0.0, True)
+           ext_force, work, qref, qdref, qddref, tref, qdd, applied, mdiag, 0.0, True, smodel,
+           sparams, sstate)
     out[0] = qdd
     out[1] = applied
     out[2] = tau
@@ -588,7 +674,7 @@ def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, e
 
 @njit(cache=True, parallel=True)
 def run_batch(X0, dt, nsteps, rec_every, mode, method, free, G, CR, CI, servo,
-              bodies, segs, sc, max_abs, rec_t, rec_x, status):
+              bodies, segs, sc, max_abs, rec_t, rec_x, status, smodel, sparams, sstate0):
     """Run one simulation per gait ``X0[i], G[i], CR[i], CI[i]`` in parallel (prange)."""
     ng = G.shape[0]
     n = X0.shape[1] // 2
@@ -601,6 +687,7 @@ def run_batch(X0, dt, nsteps, rec_every, mode, method, free, G, CR, CI, servo,
         rq = np.zeros((nrec, n))
         ra = np.zeros((nrec, n))
         rt = np.zeros((nrec, n))
+        sst = sstate0.copy()
         status[i] = run(x, 0, dt, nsteps, rec_every, 0, mode, method, free, G[i], CR[i], CI[i],
                         servo, bodies, segs, sc, eb, el, ef, max_abs, rec_t[i], rec_x[i],
-                        rq, ra, rt)
+                        rq, ra, rt, smodel, sparams, sst)

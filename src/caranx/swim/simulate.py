@@ -6,10 +6,10 @@ Stepping API (for the pool and anything that drives a fish at run time)
 >>> from caranx.presets import get_preset
 >>> from caranx.swim import SwimSimulator
 >>> sim = SwimSimulator(get_preset("paper"), dt=1e-3)
->>> sim.advance(0.5)                         # simulate 0.5 s (any multiple of dt)
->>> sim.command(f_hz=1.5, bias_rad=(0.1, 0.1, 0.1, 0.1))   # smooth change from now on
+>>> st = sim.advance(0.5)                    # simulate 0.5 s (any multiple of dt)
+>>> cmd = sim.command(f_hz=1.5, bias_rad=(0.1, 0.1, 0.1, 0.1))  # smooth change from now
 >>> sim.set_external_forces([(0, (0.0, 0.0), (0.0, 0.1))])  # body 0, world point, force
->>> sim.advance(0.5)
+>>> st = sim.advance(0.5)
 >>> st = sim.state                           # SwimState: t, pose, velocity, points_world
 >>> st.points_world.shape                    # nose, joints 1..N, tail tip
 (6, 2)
@@ -28,9 +28,15 @@ Stepping API (for the pool and anything that drives a fish at run time)
   and the state if the run blows up; it never leaves NaN in the state.
 
 Modes: ``"prescribed"`` (joints follow the gait exactly; the head's 3 coordinates are
-integrated; joint torques come out) and ``"actuated"`` (each joint is driven by its servo: a
-PD position loop on the gait reference with the servo's torque limit, its linear torque-speed
-curve and its angle range; all 3 + N coordinates are integrated).
+integrated; joint torques come out) and ``"actuated"`` (each joint is driven by its servo and
+all 3 + N coordinates are integrated). Servo models in actuated mode (``servo``):
+``"hobby"`` (default) is issue 3's hobby servo (:mod:`caranx.control.servo`: the gait angle
+sent as a pulse at the servo's frame rate, quantised and latched, its own position loop with
+dead band, and the DC motor's stall torque and back-EMF speed limit), ticked once per step;
+``"pd"`` is a continuous PD loop (``servo_kp``, ``servo_kd``) on the gait reference with the
+same torque-speed envelope and angle range; ``"pid"`` is issue 3's discrete PID per joint
+(:mod:`caranx.control.pid`, the paper's joint controller) sampled every step, its torque
+clipped to the stall torque and the motor's torque-speed envelope.
 
 Fixed-step integrators (``method``): ``"euler"`` (semi-implicit, one evaluation per step; the
 default for controller-in-the-loop runs), ``"heun"`` (RK2) and ``"rk4"``; ``"adaptive"`` runs
@@ -39,7 +45,7 @@ SciPy's DOP853 on the same right-hand side (reference runs).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -64,6 +70,7 @@ __all__ = [
 ]
 
 MODES = ("prescribed", "actuated")
+SERVO_MODELS = ("hobby", "pd", "pid")
 METHODS = {"euler": 0, "heun": 1, "rk4": 2}
 HEAD_COORDS = ("x", "y", "psi")
 
@@ -93,8 +100,13 @@ class SwimOptions:
     hold : tuple of str
         Head coordinates held at their initial velocity (``"x"``, ``"y"``, ``"psi"``): e.g.
         ``("y", "psi")`` holds sway and yaw; ``("x", "y", "psi")`` tows the fish.
+    servo : {"hobby", "pd", "pid"}
+        Servo model in actuated mode (see the module docstring).
     servo_kp, servo_kd : float
-        PD gains of the servo position loop in actuated mode (N m/rad, N m s/rad).
+        Gains of the ``"pd"`` servo (N m/rad, N m s/rad).
+    pid_kp, pid_ki, pid_kd, pid_tf : float
+        Gains of the ``"pid"`` joint controller (N m/rad, N m/(rad s), N m s/rad) and its
+        derivative filter time constant (s); sampled every step dt.
     rho : float or None
         Water density override (kg/m^3).
     max_abs : float
@@ -113,8 +125,13 @@ class SwimOptions:
     source: str = "table"
     ramp_s: float = 0.5
     hold: tuple[str, ...] = ()
+    servo: str = "hobby"
     servo_kp: float = 8.0
     servo_kd: float = 0.08
+    pid_kp: float = 4.0
+    pid_ki: float = 2.0
+    pid_kd: float = 0.02
+    pid_tf: float = 0.005
     rho: float | None = None
     max_abs: float = 1e6
     rtol: float = 1e-9
@@ -135,6 +152,11 @@ class SwimOptions:
         for h in self.hold:
             v.choice("hold", h, HEAD_COORDS)
         object.__setattr__(self, "hold", tuple(self.hold))
+        v.choice("servo", self.servo, SERVO_MODELS)
+        if self.method == "adaptive" and self.mode == "actuated" and self.servo != "pd":
+            raise v.ParameterError(
+                f"method 'adaptive' cannot run the {self.servo} servo (a sampled controller); "
+                "use servo='pd' or a fixed-step method")
         v.positive("servo_kp", self.servo_kp, "N m/rad")
         v.non_negative("servo_kd", self.servo_kd, "N m s/rad")
         v.positive("max_abs", self.max_abs)
@@ -181,6 +203,22 @@ def _servo_table(design: Design, opts: SwimOptions) -> np.ndarray:
         rows.append((opts.servo_kp, opts.servo_kd, s.torque_limit_nm, s.angle_min_rad,
                      s.angle_max_rad, s.speed_limit_rad_s))
     return np.array(rows, dtype=float)
+
+
+def _hobby_servo(design: Design, opts: SwimOptions) -> tuple[int, np.ndarray, np.ndarray]:
+    """Kernel arrays of issue 3's servo model and PID: parameters (N, 20) and memory (N, 9)."""
+    from caranx.control.pid import pid_gains_array, pid_new_state
+    from caranx.control.servo import servo_new_state, servo_params_array
+
+    smodel = {"pd": 0, "hobby": 1, "pid": 2}[opts.servo] if opts.mode == "actuated" else 0
+    n = design.fish.n_links
+    ts = np.array([s.torque_limit_nm for s in design.fish.servos])
+    gains = pid_gains_array(opts.pid_kp, opts.pid_ki, opts.pid_kd, opts.pid_tf, -ts, ts,
+                            n_joints=n)
+    params = np.ascontiguousarray(np.hstack([servo_params_array(design.fish.servos), gains]))
+    state = np.ascontiguousarray(np.hstack([servo_new_state(n), pid_new_state(n),
+                                            np.zeros((n, 1))]))
+    return smodel, params, state
 
 
 def _free_mask(n_links: int, opts: SwimOptions) -> np.ndarray:
@@ -234,6 +272,7 @@ class SwimSimulator:
         self._command = GaitCommand(self.shape.f_hz, 1.0, tuple(self.shape.bias_rad))
         self._ramp = GaitRamp.start(self.shape, self._command, opts.ramp_s)
         self._servo = _servo_table(design, opts)
+        self._smodel, self._sparams, self._sstate = _hobby_servo(design, opts)
         self._free = _free_mask(design.fish.n_links, opts)
         n = self.params.n_dof
         self._t = 0.0
@@ -314,16 +353,19 @@ class SwimSimulator:
         rec_app = np.zeros((nrec, n))
         rec_tau = np.zeros((nrec, n))
         x = self._x.copy()
+        sstate = self._sstate.copy()
         status = self._K.run(
             x, step0, opts.dt, nsteps, every, skip, 0 if opts.mode == "prescribed" else 1,
             METHODS[opts.method], self._free, self._ramp.pack(), self.shape.cr, self.shape.ci,
             self._servo, self.params.bodies, self.params.segments, self.params.scalars,
             *self._ext, opts.max_abs, rec_t, rec_x, rec_qdd, rec_app, rec_tau,
+            self._smodel, self._sparams, sstate,
         )
         if status >= 0:
             t_bad = self._t + (status + 1) * opts.dt
             raise DivergenceError("free swimmer diverged", t=t_bad, state=x)
         self._chunks.append((rec_t, rec_x, rec_qdd, rec_app, rec_tau))
+        self._sstate = sstate
         self._step += nsteps
         self._t = self._step * opts.dt
         self._x = x
@@ -371,7 +413,7 @@ def _body_frames(sim: SwimSimulator) -> list[tuple[np.ndarray, np.ndarray, np.nd
 def _initial_state(sim: SwimSimulator, x0: Any) -> np.ndarray:
     n = sim.params.n_dof
     if x0 is not None:
-        x = np.asarray(v.float_tuple("x0", np.ravel(x0)), dtype=float)
+        x = np.array(v.float_tuple("x0", list(np.ravel(x0))), dtype=float)
         if x.shape != (2 * n,):
             raise v.ParameterError(f"x0 must have 2 (3 + N) = {2 * n} entries, got {x.size}")
         return x.copy()
@@ -389,7 +431,7 @@ def _gait_reference(sim: SwimSimulator, t: float) -> tuple[np.ndarray, np.ndarra
     return q[3:], qd[3:], qdd[3:]
 
 
-def _make_result(sim: SwimSimulator | _AdaptiveRun, t, x, qdd, app, tau) -> SwimResult:
+def _make_result(sim: SwimSimulator, t, x, qdd, app, tau) -> SwimResult:
     n = sim.params.n_dof
     opts = sim.options
     joint_tau = app[:, 3:] if opts.mode == "prescribed" else tau[:, 3:]
@@ -404,18 +446,6 @@ def _make_result(sim: SwimSimulator | _AdaptiveRun, t, x, qdd, app, tau) -> Swim
         options=opts,
         fluid_name=sim.params.fluid.name,
     )
-
-
-@dataclass
-class _AdaptiveRun:
-    design: Design
-    options: SwimOptions
-    params: SwimParams
-    shape: GaitShape
-    _ramp: GaitRamp
-    _servo: np.ndarray
-    _free: np.ndarray
-    _K: Any = field(default=None)
 
 
 def simulate_swim(
@@ -478,7 +508,8 @@ def _simulate_adaptive(design, duration, opts, x0, initial_velocity) -> SwimResu
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
         dx, _ = K.derivative(t, x, mode, sim._free, g, sim.shape.cr, sim.shape.ci, sim._servo,
-                             sim.params.bodies, sim.params.segments, sim.params.scalars, *noe)
+                             sim.params.bodies, sim.params.segments, sim.params.scalars, *noe,
+                             0, sim._sparams, sim._sstate)
         return dx
 
     n_out = round(duration / opts.record_dt)
@@ -491,8 +522,8 @@ def _simulate_adaptive(design, duration, opts, x0, initial_velocity) -> SwimResu
     tau = np.zeros((t.size, n))
     for i in range(t.size):
         _dx, out = K.derivative(t[i], x[i], mode, sim._free, g, sim.shape.cr, sim.shape.ci,
-                               sim._servo, sim.params.bodies, sim.params.segments,
-                               sim.params.scalars, *noe)
+                                sim._servo, sim.params.bodies, sim.params.segments,
+                                sim.params.scalars, *noe, 0, sim._sparams, sim._sstate)
         if mode == 0:
             q, qd, _ = _gait_reference(sim, float(t[i]))
             x[i, 3:n] = q
@@ -547,27 +578,33 @@ def simulate_batch(
     for i, d in enumerate(designs):
         if d.fish != fish:
             raise v.ParameterError(f"designs[{i}] has a different fish; a batch shares the body")
-    sims = [SwimSimulator(d, opts) for d in designs]
-    H = max(s.shape.cr.shape[0] for s in sims)
+    proto = SwimSimulator(designs[0], opts)
+    shapes = [proto.shape] + [gait_shape(d, opts.source) for d in designs[1:]]
+    ramps = [GaitRamp.start(sh, GaitCommand(sh.f_hz, 1.0, tuple(sh.bias_rad)), opts.ramp_s)
+             for sh in shapes]
+    H = max(sh.cr.shape[0] for sh in shapes)
     N = fish.n_links
-    CR = np.zeros((len(sims), H, N))
-    CI = np.zeros((len(sims), H, N))
-    G = np.zeros((len(sims), sims[0]._ramp.pack().size))
-    X0 = np.array([s._x for s in sims])
-    for i, s in enumerate(sims):
-        h = s.shape.cr.shape[0]
-        CR[i, :h], CI[i, :h] = s.shape.cr, s.shape.ci
-        G[i] = s._ramp.pack()
+    n = proto._n
+    CR = np.zeros((len(shapes), H, N))
+    CI = np.zeros((len(shapes), H, N))
+    G = np.array([r.pack() for r in ramps])
+    X0 = np.zeros((len(shapes), 2 * n))
+    for i, sh in enumerate(shapes):
+        h = sh.cr.shape[0]
+        CR[i, :h], CI[i, :h] = sh.cr, sh.ci
+        q, qd, qdd = np.zeros(n), np.zeros(n), np.zeros(n)
+        K.gait_eval(0.0, G[i], sh.cr, sh.ci, N, q, qd, qdd)
+        X0[i, 3:n], X0[i, n + 3 :] = q[3:], qd[3:]
     nsteps = round(duration / opts.dt)
     every = opts.record_every
     nrec = nsteps // every + 1
-    n = sims[0]._n
-    rec_t = np.zeros((len(sims), nrec))
-    rec_x = np.zeros((len(sims), nrec, 2 * n))
-    status = np.zeros(len(sims), dtype=np.int64)
+    rec_t = np.zeros((len(shapes), nrec))
+    rec_x = np.zeros((len(shapes), nrec, 2 * n))
+    status = np.zeros(len(shapes), dtype=np.int64)
     K.run_batch(X0, opts.dt, nsteps, every, 0 if opts.mode == "prescribed" else 1,
-                METHODS[opts.method], sims[0]._free, G, CR, CI, sims[0]._servo,
-                sims[0].params.bodies, sims[0].params.segments, sims[0].params.scalars,
-                opts.max_abs, rec_t, rec_x, status)
+                METHODS[opts.method], proto._free, G, CR, CI, proto._servo,
+                proto.params.bodies, proto.params.segments, proto.params.scalars,
+                opts.max_abs, rec_t, rec_x, status, proto._smodel, proto._sparams,
+                proto._sstate)
     head = rec_x[:, :, [0, 1, 2, n, n + 1, n + 2]]
     return BatchResult(rec_t[0], head, status)
