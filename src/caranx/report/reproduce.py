@@ -41,6 +41,7 @@ STEP_MODULES = (
     "caranx.report.steps_gait",
     "caranx.report.steps_swim",
     "caranx.report.steps_visual",
+    "caranx.report.steps_pool",
 )
 
 
