@@ -75,3 +75,11 @@ def test_reproduce_swim_steps(tmp_path):
     assert radii[0] > radii[1] > 0
     assert (tmp_path / "figures" / "swim_path.png").exists()
     assert "fish swims" in (tmp_path / "summary.md").read_text()
+    # the runs' data as CSV: the study's rows equal its JSON, the trajectory is the run's
+    rows = np.genfromtxt(tmp_path / "swim" / "speed_vs_f.csv", delimiter=",", names=True)
+    assert np.allclose(rows["speed_mps"], speeds, rtol=1e-9)
+    assert np.allclose(rows["f_Hz"], study["values"])
+    traj = np.genfromtxt(tmp_path / "swim" / "trajectory.csv", delimiter=",", names=True)
+    assert traj.shape[0] > 100 and abs(traj["t_s"][-1] - 6.0) < 0.02
+    turn_rows = np.genfromtxt(tmp_path / "swim" / "turning_vs_bias.csv", delimiter=",", names=True)
+    assert np.allclose(turn_rows["turning_radius_m"], radii, rtol=1e-9)

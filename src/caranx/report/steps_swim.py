@@ -29,6 +29,8 @@ def _swim_speed(ctx: ReproduceContext) -> None:
                    ylabel="forward speed (m/s)")))
     files.append(ctx.write_text("swim/speed_vs_f.json",
                                 json.dumps(study.to_dict(), indent=2, allow_nan=False) + "\n"))
+    files.append(ctx.write_text("swim/speed_vs_f.csv", study.to_csv()))
+    files.append(ctx.write_text("swim/trajectory.csv", res.to_csv()))
     files.append(ctx.write_text("swim/metrics.json",
                                 json.dumps(m.to_dict(), indent=2, allow_nan=False) + "\n"))
     st = "-" if m.strouhal is None else f"{m.strouhal:.3f}"
@@ -64,6 +66,7 @@ def _swim_turning(ctx: ReproduceContext) -> None:
                                    ylabel="turning radius (m)")),
         ctx.write_text("swim/turning_vs_bias.json",
                        json.dumps(study.to_dict(), indent=2, allow_nan=False) + "\n"),
+        ctx.write_text("swim/turning_vs_bias.csv", study.to_csv()),
     ]
     ctx.add_section(
         "Beyond the paper: turning by joint deflection",

@@ -72,6 +72,17 @@ class Study:
         return {"parameter": self.parameter, "unit": self.unit, "values": self.values.tolist(),
                 "metrics": [m.to_dict() for m in self.metrics]}
 
+    def to_csv(self) -> str:
+        """One line per run: the swept value and the run's scalar metrics (empty = null)."""
+        scalars = [k for k, val in self.metrics[0].to_dict().items()
+                   if val is None or isinstance(val, (int, float))]
+        lines = [",".join([f"{self.parameter}_{self.unit}", *scalars])]
+        for x, m in zip(self.values, self.metrics, strict=True):
+            d = m.to_dict()
+            lines.append(",".join([f"{x:.10g}", *("" if d[k] is None else f"{d[k]:.10g}"
+                                                  for k in scalars)]))
+        return "\n".join(lines) + "\n"
+
     def to_markdown(self) -> str:
         """A table: value, speed, Strouhal number, turning radius, power."""
         rows = [f"| {self.parameter} ({self.unit}) | speed (m/s) | speed (BL/s) | St | "
