@@ -35,7 +35,14 @@ def _state(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("drag", ["per_link", "lumped"])
 def test_sympy_equals_numeric_twin(n: int, drag: str) -> None:
     rng = np.random.default_rng(100 + n)
-    model = _model(n, rng, drag=drag, joint_damping_nms=0.003, gravity_m_s2=(3.0, -4.0, -8.0))
+    model = _model(
+        n,
+        rng,
+        drag=drag,
+        joint_damping_nms=0.003,
+        gravity_m_s2=(3.0, -4.0, -8.0),
+        armature_kgm2=rng.uniform(0, 1e-3, n),
+    )
     for _ in range(3):
         q, qd = _state(n, rng)
         s = symbolic.evaluate(model, q, qd)
@@ -71,14 +78,21 @@ def test_derivation_equals_lagranges_method(n: int) -> None:
 
 def _param_symbols(eq: symbolic.TailEquations):
     p = eq.params
-    return [*p["l"], *p["r"], *p["m"], *p["I"], *p["k"], *p["scalars"]]
+    return [*p["l"], *p["r"], *p["m"], *p["I"], *p["k"], *p["scalars"], *p["J_r"]]
 
 
 @pytest.mark.parametrize("n", [1, 2, 4, 7])
 @pytest.mark.parametrize("drag", ["per_link", "lumped", "none"])
 def test_numba_kernel_equals_numpy(n: int, drag: str) -> None:
     rng = np.random.default_rng(7 * n)
-    model = _model(n, rng, drag=drag, joint_damping_nms=0.002, gravity_m_s2=(1.0, 2.0, -9.0))
+    model = _model(
+        n,
+        rng,
+        drag=drag,
+        joint_damping_nms=0.002,
+        gravity_m_s2=(1.0, 2.0, -9.0),
+        armature_kgm2=rng.uniform(0, 1e-3, n),
+    )
     k = tail_kernels()
     out = np.empty(n)
     for _ in range(5):

@@ -94,7 +94,7 @@ def register_controller(
 
 def _load_builtin() -> None:
     # The factories live beside their controllers; importing registers them.
-    from caranx.control import pid, servo  # noqa: F401
+    from caranx.control import pid, servo, statefeedback  # noqa: F401
 
 
 def make_controller(name: str, design: Any, model: Any = None, **options: Any) -> Controller:

@@ -74,6 +74,7 @@ class TailEquations:
             p.joint_damping_nms,
             gx,
             gy,
+            *p.armature_kgm2,
         ]
 
 
@@ -93,6 +94,7 @@ def derive(n_links: int) -> TailEquations:
     k = sp.symbols(f"k1:{n + 1}", nonnegative=True)
     k_tip, b = sp.symbols("k_tip b", nonnegative=True)
     gx, gy = sp.symbols("g_x g_y", real=True)
+    Jr = sp.symbols(f"J_r1:{n + 1}", nonnegative=True)  # servo armature (reflected rotor)
 
     frame0 = me.ReferenceFrame("F0")
     origin = me.Point("O")
@@ -134,7 +136,7 @@ def derive(n_links: int) -> TailEquations:
     qs = sp.symbols(f"q1:{n + 1}", real=True)
     qds = sp.symbols(f"qd1:{n + 1}", real=True)
     subs = dict(zip(qd, qds, strict=True)) | dict(zip(q, qs, strict=True))
-    L = lag.subs(subs)
+    L = lag.subs(subs) + sum(sp.Rational(1, 2) * Jr[j] * qds[j] ** 2 for j in range(n))
     dL_dqd = [sp.diff(L, x) for x in qds]
     D = sp.Matrix(n, n, lambda i, j: sp.diff(dL_dqd[i], qds[j]))
     forcing = sp.Matrix(
@@ -164,8 +166,16 @@ def derive(n_links: int) -> TailEquations:
         for i in range(n):
             # substitute after the dot product: the frames' DCMs still hold q(t)
             Fgen[i] -= vel.diff(qd[i], frame0).dot(vec).subs(subs)
-    params = {"l": l, "r": r, "m": m, "I": inertia, "k": k, "scalars": (k_tip, b, gx, gy)}
-    pvec = [*l, *r, *m, *inertia, *k, k_tip, b, gx, gy]
+    params = {
+        "l": l,
+        "r": r,
+        "m": m,
+        "I": inertia,
+        "k": k,
+        "scalars": (k_tip, b, gx, gy),
+        "J_r": Jr,
+    }
+    pvec = [*l, *r, *m, *inertia, *k, k_tip, b, gx, gy, *Jr]
     args = (qs, qds, pvec)
     h = C * sp.Matrix(qds) + G + Fgen
     funcs = {
@@ -277,6 +287,7 @@ _HEADER = (
     "frame 0: x back, y right; q_j relative joint angles (rad); l_j, r_j, m_j, I_j: link length,\n"
     "CoM offset, mass, inertia about the CoM; k_j = rho C_D S_j / 2 (per-link drag);\n"
     "k_tip = rho C_D,lumped S_a / 2 (lumped drag); b joint damping; (g_x, g_y) in-plane gravity;\n"
+    "J_rj: servo armature (reflected rotor inertia) of joint j;\n"
     "v_nj: normal velocity of link j's CoM; v_tip: of the tail tip."
 )
 

@@ -53,6 +53,11 @@ __all__ = ["DRAG_MODELS", "GRAVITY_PLANE", "TailModel", "TailParams", "tail_kern
 #: Drag models of the fixed-head tail.
 DRAG_MODELS = ("per_link", "lumped", "none")
 _DRAG_CODE = {"none": 0, "per_link": 1, "lumped": 2}
+#: Reflected rotor inertia of a standard hobby servo (kg m^2), assumed: a ~2.5e-8 kg m^2
+#: coreless rotor behind a ~1:280 gear train (2.5e-8 x 280^2 ~ 2e-3). Not in the paper; it
+#: dominates the link inertias and sets the motor's mechanical time constant
+#: J w0 / tau_s ~ 13 ms. Override with ``TailModel.from_design(..., armature_kgm2=...)``.
+DEFAULT_ARMATURE_KGM2 = 2.0e-3
 #: Default gravity in frame 0 (m/s^2): normal to the swimming plane, so G = 0.
 GRAVITY_PLANE = (0.0, 0.0, -9.81)
 
@@ -73,6 +78,9 @@ class TailParams:
         The paper's Eq 16 coefficient and area (``drag = "lumped"``).
     joint_damping_nms : float
         Linear damping b at every joint (N m s/rad).
+    armature_kgm2 : ndarray, shape (N,)
+        Reflected rotor inertia of each joint's servo (gear ratio^2 x rotor inertia), added
+        to the diagonal of D (kinetic energy 1/2 J_r qd_j^2); default 0 (the paper's model).
     gravity_m_s2 : tuple of 3 floats
         Gravity vector in frame 0 (x back, y right, z up).
     drag : {"per_link", "lumped", "none"}
@@ -88,6 +96,7 @@ class TailParams:
     cd_lumped: float = 0.3
     lumped_area_m2: float = 0.006
     joint_damping_nms: float = 0.0
+    armature_kgm2: Any = 0.0
     gravity_m_s2: tuple[float, float, float] = GRAVITY_PLANE
     drag: str = "per_link"
 
@@ -98,6 +107,10 @@ class TailParams:
             arrays[name] = a
             object.__setattr__(self, name, a)
         n = arrays["length_m"].size
+        arm = np.broadcast_to(np.asarray(self.armature_kgm2, dtype=float), (max(n, 1),)).copy()
+        for j, a in enumerate(arm):
+            v.non_negative(f"armature_kgm2[{j}]", a, "kg m^2")
+        object.__setattr__(self, "armature_kgm2", arm)
         if n < 1:
             raise ParameterError("length_m must hold at least one link (N >= 1), got none")
         for name, a in arrays.items():
@@ -203,11 +216,13 @@ class TailModel:
         joint_damping_nms: float | None = None,
         gravity_m_s2: tuple[float, float, float] = GRAVITY_PLANE,
         rho_kg_m3: float | None = None,
+        armature_kgm2: Any = None,
     ) -> TailModel:
         """The tail of a :class:`~caranx.design.Design` (or :class:`~caranx.design.FishDesign`).
 
         ``joint_damping_nms`` and ``rho_kg_m3`` default to the design's ``fish.hydro`` values;
-        ``rho_kg_m3 = 0`` removes the water (drag vanishes).
+        ``rho_kg_m3 = 0`` removes the water (drag vanishes). ``armature_kgm2`` (the servos'
+        reflected rotor inertia) defaults to :data:`DEFAULT_ARMATURE_KGM2` per joint.
         """
         fish = getattr(design, "fish", design)
         links = fish.links
@@ -229,6 +244,7 @@ class TailModel:
             else joint_damping_nms,
             gravity_m_s2=gravity_m_s2,
             drag=drag,
+            armature_kgm2=DEFAULT_ARMATURE_KGM2 if armature_kgm2 is None else armature_kgm2,
         )
         return cls(p)
 
@@ -269,7 +285,7 @@ class TailModel:
         phi = np.cumsum(q)
         dphi = phi[:, None] - phi[None, :]
         M = self._L * np.cos(dphi) + np.diag(self.params.inertia_kgm2)
-        return self._S.T @ M @ self._S
+        return self._S.T @ M @ self._S + np.diag(self.params.armature_kgm2)
 
     def coriolis_matrix(self, q: Any, qd: Any) -> np.ndarray:
         """C(q, qd) from the Christoffel symbols, shape (N, N), kg m^2/s."""
@@ -360,6 +376,65 @@ class TailModel:
             out[i] = S.T @ dM @ S
         return out
 
+    def bias_jacobians(self, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Exact ``dh/dq`` and ``dh/dqd`` of ``h = C qd + G + F_D`` (each (N, N)), analytic."""
+        q, qd = self._qqd(q, qd)
+        p = self.params
+        n = self.n_links
+        S, L, A = self._S, self._L, self._A
+        phi, w = np.cumsum(q), np.cumsum(qd)
+        dphi = phi[:, None] - phi[None, :]
+        cs, sn = np.cos(dphi), np.sin(dphi)
+        eye = np.eye(n)
+        # Coriolis/centrifugal h_a = sum_b L_ab sin(phi_a - phi_b) w_b^2
+        Lc_w2 = L * cs * (w**2)[None, :]
+        d_phi = np.diag(Lc_w2.sum(axis=1)) - Lc_w2
+        d_w = 2.0 * L * sn * w[None, :]
+        # gravity
+        gx, gy, _ = p.gravity_m_s2
+        d_phi += np.diag(-self._mu * (-gx * np.cos(phi) - gy * np.sin(phi)))
+        if p.drag == "per_link":
+            P, Q = A * cs, A * sn
+            vn = P @ w
+            f = p.drag_coef * np.abs(vn) * vn
+            fp = 2.0 * p.drag_coef * np.abs(vn)
+            dvn = -np.diag(Q @ w) + Q * w[None, :]
+            d_phi += -(Q * f[:, None]).T + np.diag(Q.T @ f)
+            d_phi += P.T @ (fp[:, None] * dvn)
+            d_w += P.T @ (fp[:, None] * P)
+        elif p.drag == "lumped":
+            lam = p.length_m * cs[-1, :]
+            lam_s = p.length_m * sn[-1, :]
+            vt = lam @ w
+            f = p.tip_coef * abs(vt) * vt
+            fp = 2.0 * p.tip_coef * abs(vt)
+            dlam = -lam_s[:, None] * (eye[-1][None, :] - eye)  # d lam_a / d phi_c
+            dvt = w @ dlam
+            d_phi += dlam * f + fp * np.outer(lam, dvt)
+            d_w += fp * np.outer(lam, lam)
+        dh_dq = S.T @ d_phi @ S
+        dh_dqd = S.T @ d_w @ S + p.joint_damping_nms * eye
+        return dh_dq, dh_dqd
+
+    def jacobians(self, x: Any, u: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Exact ``A = d xdot / dx`` (2N, 2N) and ``B = d xdot / du`` (2N, N) at (x, u)."""
+        n = self.n_links
+        x = np.asarray(x, dtype=float)
+        q, qd = x[:n], x[n:]
+        D = self.mass_matrix(q)
+        qdd = np.linalg.solve(D, np.asarray(u, float) - self.bias(q, qd))
+        dh_dq, dh_dqd = self.bias_jacobians(q, qd)
+        dD = self.mass_matrix_derivative(q)
+        dD_qdd = np.stack([dD[i] @ qdd for i in range(n)], axis=1)  # column i: dD/dq_i qdd
+        Dinv = np.linalg.inv(D)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -Dinv @ (dD_qdd + dh_dq)
+        A[n:, n:] = -Dinv @ dh_dqd
+        B = np.zeros((2 * n, n))
+        B[n:, :] = Dinv
+        return A, B
+
     def check_mass_matrix(self, q: Any | None = None) -> None:
         """Raise :class:`ParameterError` if D(q) (default q = 0) is not positive definite."""
         q = np.zeros(self.n_links) if q is None else q
@@ -372,8 +447,8 @@ class TailModel:
             )
 
     def kernel_args(self) -> tuple[np.ndarray, ...]:
-        """The arrays the numba kernels take: ``(L, mu, I, A, k, l, scal)`` with
-        ``scal = [gx, gy, b, k_tip, drag_code]``."""
+        """The arrays the numba kernels take: ``(L, mu, I, A, k, l, scal, arm)`` with
+        ``scal = [gx, gy, b, k_tip, drag_code]`` and ``arm`` the armature (N,)."""
         p = self.params
         scal = np.array(
             [
@@ -393,11 +468,12 @@ class TailModel:
             p.drag_coef.copy(),
             p.length_m.copy(),
             scal,
+            p.armature_kgm2.copy(),
         )
 
 
 # ---------------------------------------------------------------------- numba kernels
-def _qdd_py(q, qd, tau, L, mu, I, A, k, l, scal, out):  # type: ignore[no-untyped-def]
+def _qdd_py(q, qd, tau, L, mu, I, A, k, l, scal, arm, out):  # type: ignore[no-untyped-def]
     """Joint accelerations into ``out`` (loops; compiled by numba). Returns nothing."""
     n = q.shape[0]
     phi = np.empty(n)
@@ -460,6 +536,8 @@ def _qdd_py(q, qd, tau, L, mu, I, A, k, l, scal, out):  # type: ignore[no-untype
         for i in range(n - 1, -1, -1):
             acc += R[i, j]
             D[i, j] = acc
+    for i in range(n):
+        D[i, i] += arm[i]
     rhs = np.empty(n)
     acc = 0.0
     for i in range(n - 1, -1, -1):
@@ -491,7 +569,7 @@ def _qdd_py(q, qd, tau, L, mu, I, A, k, l, scal, out):  # type: ignore[no-untype
 
 @functools.cache
 def tail_kernels() -> Any:
-    """The numba-compiled kernels: ``ns.qdd(q, qd, tau, L, mu, I, A, k, l, scal, out)``.
+    """The numba-compiled kernels: ``ns.qdd(q, qd, tau, L, mu, I, A, k, l, scal, arm, out)``.
 
     The array arguments after ``tau`` are :meth:`TailModel.kernel_args`. Compiled on first
     call (cached on disk by numba).
