@@ -93,13 +93,25 @@ def place(A: Any, B: Any, poles: Any) -> np.ndarray:
             f"(A, B) is not controllable: mode(s) {np.round(bad, 6).tolist()} cannot be moved, "
             "so the poles cannot be placed"
         )
+    import warnings
+
     try:
-        res = place_poles(A, B, p)
+        with warnings.catch_warnings():
+            # YT's robustness iteration may stop early; the placement itself is checked below
+            warnings.filterwarnings("ignore", message="Convergence was not reached")
+            res = place_poles(A, B, p)
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise ParameterError(f"poles cannot be placed: {exc}") from None
     K = np.asarray(res.gain_matrix, dtype=float)
     if not np.all(np.isfinite(K)):
         raise ParameterError("pole placement gave a non-finite gain K")
+    got = np.sort_complex(np.linalg.eigvals(A - B @ K))
+    want = np.sort_complex(p)
+    if not np.allclose(got, want, rtol=1e-6, atol=1e-9 * max(1.0, float(np.max(np.abs(p))))):
+        raise ParameterError(
+            f"poles could not be placed accurately (got {np.round(got, 4).tolist()}); the "
+            "problem is ill-conditioned: spread the poles or change their speed"
+        )
     return K
 
 

@@ -172,8 +172,8 @@ def tracking_metrics(
         out["phase_lag_deg"] = np.degrees(lag).tolist()
         out["phase_lag_ms"] = (lag / (2 * math.pi) * period_s * 1e3).tolist()
     else:
-        out["phase_lag_deg"] = [float("nan")] * q.shape[1]
-        out["phase_lag_ms"] = [float("nan")] * q.shape[1]
+        out["phase_lag_deg"] = [None] * q.shape[1]  # the window holds no whole period
+        out["phase_lag_ms"] = [None] * q.shape[1]
     return out
 
 
@@ -231,13 +231,13 @@ def track(
         design = design.with_overrides(f=v.positive("f", f, "Hz"))
     dt = v.positive("dt", dt, "s")
     cdt = dt if control_dt is None else v.positive("control_dt", control_dt, "s")
-    every = int(round(cdt / dt))
+    every = round(cdt / dt)
     if every < 1 or abs(every * dt - cdt) > 1e-9 * cdt:
         raise ParameterError(f"control_dt must be a whole multiple of dt = {dt:g} s, got {cdt:g} s")
     table = joint_table(design)
     T = table.period_s
     duration = 3.0 * T if duration is None else v.positive("duration", duration, "s")
-    n_steps = int(round(duration / dt))
+    n_steps = round(duration / dt)
     if n_steps < 1:
         raise ParameterError(
             f"duration must be at least one step dt = {dt:g} s, got {duration:g} s"
