@@ -1,0 +1,213 @@
+"""What the servos must deliver: inverse dynamics of the tail along the gait (servo check).
+
+:func:`servo_check` evaluates ``tau = D(q) qdd + C qd + G + F_D`` along one period of the
+smooth gait (``joint_table(design).at(t)``: q, qd, qdd) at frequency f in water, and compares
+each joint's torque, speed and angle with its servo (``fish.servos[j]``): the stall torque,
+the no-load speed, the angle range, and the motor's torque-speed line (when a joint is
+driven in its direction of motion the servo can give at most ``tau_s (1 - |qd| / w0)``). The
+servo's own rotor inertia (the armature of :class:`~caranx.dynamics.tail.TailModel`) is
+included by default: the motor has to accelerate it too.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from caranx import _validate as v
+from caranx.errors import ParameterError
+
+__all__ = ["ServoCheckResult", "servo_check"]
+
+
+@dataclass(frozen=True)
+class ServoCheckResult:
+    """Torque, speed and power per joint over one period, and the verdict per servo.
+
+    Attributes
+    ----------
+    t : ndarray (n_t,), s
+    q, qd, qdd : ndarray (n_t, N) — rad, rad/s, rad/s^2
+    tau : ndarray (n_t, N), N m — joint torque the servo must deliver
+    power : ndarray (n_t, N), W — mechanical power ``tau qd`` (negative: the water/inertia
+        drives the servo)
+    joint_names : tuple of str
+    limits : dict — per-joint servo limits (``torque_limit_nm``, ``speed_limit_rad_s``,
+        ``angle_min_rad``, ``angle_max_rad``)
+    inputs : dict — design, f, drag, armature
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    power: np.ndarray
+    joint_names: tuple[str, ...]
+    limits: dict[str, list[float]]
+    inputs: dict[str, Any] = field(default_factory=dict)
+
+    _ARRAYS = ("t", "q", "qd", "qdd", "tau", "power")
+
+    @property
+    def envelope_margin(self) -> np.ndarray:
+        """Smallest ``(available - required) / tau_s`` over the period, per joint (N,);
+        < 0 means the servo cannot deliver the torque at that speed."""
+        ts = np.array(self.limits["torque_limit_nm"])
+        w0 = np.array(self.limits["speed_limit_rad_s"])
+        motoring = np.sign(self.tau) == np.sign(self.qd)
+        avail = np.where(motoring, ts * (1 - np.abs(self.qd) / w0), ts)
+        return np.min((avail - np.abs(self.tau)) / ts, axis=0)
+
+    def summary(self) -> dict[str, Any]:
+        """Peak and RMS of torque, speed and power per joint, limits, and the verdict."""
+        ts = np.array(self.limits["torque_limit_nm"])
+        w0 = np.array(self.limits["speed_limit_rad_s"])
+        lo = np.array(self.limits["angle_min_rad"])
+        hi = np.array(self.limits["angle_max_rad"])
+        peak_tau = np.max(np.abs(self.tau), axis=0)
+        peak_w = np.max(np.abs(self.qd), axis=0)
+        margin = self.envelope_margin
+        angle_ok = (np.min(self.q, axis=0) >= lo) & (np.max(self.q, axis=0) <= hi)
+        ok = (peak_tau <= ts) & (peak_w <= w0) & (margin >= 0) & angle_ok
+        return {
+            "joints": list(self.joint_names),
+            "peak_torque_nm": peak_tau.tolist(),
+            "rms_torque_nm": np.sqrt(np.mean(self.tau**2, axis=0)).tolist(),
+            "torque_limit_nm": ts.tolist(),
+            "peak_speed_rad_s": peak_w.tolist(),
+            "rms_speed_rad_s": np.sqrt(np.mean(self.qd**2, axis=0)).tolist(),
+            "speed_limit_rad_s": w0.tolist(),
+            "peak_power_w": np.max(np.abs(self.power), axis=0).tolist(),
+            "mean_power_w": np.mean(self.power, axis=0).tolist(),
+            "rms_power_w": np.sqrt(np.mean(self.power**2, axis=0)).tolist(),
+            "peak_angle_deg": np.degrees(np.max(np.abs(self.q), axis=0)).tolist(),
+            "torque_use": (peak_tau / ts).tolist(),
+            "speed_use": (peak_w / w0).tolist(),
+            "envelope_margin": margin.tolist(),
+            "ok": ok.tolist(),
+            "all_ok": bool(np.all(ok)),
+        }
+
+    def table(self) -> str:
+        """A plain-text table, one row per joint."""
+        s = self.summary()
+        head = (
+            f"{'joint':>5} {'peak tau':>9} {'rms tau':>8} {'limit':>6} {'peak w':>7} "
+            f"{'limit':>6} {'peak P':>7} {'mean P':>7} {'margin':>7}  ok"
+        )
+        units = f"{'':>5} {'N m':>9} {'N m':>8} {'N m':>6} {'rad/s':>7} {'rad/s':>6} {'W':>7} {'W':>7} {'':>7}"
+        rows = [head, units]
+        for j, name in enumerate(s["joints"]):
+            rows.append(
+                f"{name:>5} {s['peak_torque_nm'][j]:9.4f} {s['rms_torque_nm'][j]:8.4f} "
+                f"{s['torque_limit_nm'][j]:6.2f} {s['peak_speed_rad_s'][j]:7.3f} "
+                f"{s['speed_limit_rad_s'][j]:6.2f} {s['peak_power_w'][j]:7.4f} "
+                f"{s['mean_power_w'][j]:7.4f} {s['envelope_margin'][j]:7.3f}  "
+                f"{'yes' if s['ok'][j] else 'NO'}"
+            )
+        return "\n".join(rows)
+
+    def save(self, path: str | Path) -> Path:
+        """Write to ``.npz`` (arrays + JSON metadata)."""
+        import io
+
+        from caranx._io import atomic_write_bytes
+
+        buf = io.BytesIO()
+        meta = json.dumps(
+            {"joint_names": list(self.joint_names), "limits": self.limits, "inputs": self.inputs}
+        )
+        np.savez(buf, meta=np.array(meta), **{k: getattr(self, k) for k in self._ARRAYS})
+        return atomic_write_bytes(path, buf.getvalue())
+
+    @classmethod
+    def load(cls, path: str | Path) -> ServoCheckResult:
+        """Read a result written by :meth:`save`."""
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                meta = json.loads(str(z["meta"]))
+                arrays = {k: np.array(z[k]) for k in cls._ARRAYS}
+        except (OSError, KeyError, ValueError) as exc:
+            raise ParameterError(f"{str(path)!r} is not a servo check: {exc}") from None
+        return cls(
+            **arrays,
+            joint_names=tuple(meta["joint_names"]),
+            limits=meta["limits"],
+            inputs=meta["inputs"],
+        )
+
+    def to_csv(self, path: str | Path) -> Path:
+        """CSV: t, then per joint q (deg), qd (rad/s), tau (N m), power (W)."""
+        from caranx._io import atomic_write_text
+
+        head, cols = ["t_s"], [self.t]
+        for j, n in enumerate(self.joint_names):
+            head += [f"{n}_deg", f"{n}_rate_rad_s", f"tau{j + 1}_nm", f"power{j + 1}_w"]
+            cols += [np.degrees(self.q[:, j]), self.qd[:, j], self.tau[:, j], self.power[:, j]]
+        data = np.column_stack(cols)
+        lines = [",".join(head)] + [",".join(f"{x:.9g}" for x in r) for r in data]
+        return atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def servo_check(
+    design: Any,
+    *,
+    f: float | None = None,
+    n_samples: int = 360,
+    drag: str = "per_link",
+    include_armature: bool = True,
+    model: Any = None,
+) -> ServoCheckResult:
+    """Inverse dynamics along one period of the gait at frequency f (default the gait's).
+
+    Parameters
+    ----------
+    design : Design
+    f : float, optional
+        Tail-beat frequency (Hz).
+    n_samples : int
+        Samples over the period (>= 8).
+    drag : {"per_link", "lumped", "none"}
+    include_armature : bool
+        Include the servos' reflected rotor inertia (default True).
+    model : TailModel, optional
+        Overrides the plant built from the design.
+    """
+    from caranx.dynamics.tail import TailModel
+    from caranx.table import joint_table
+
+    if f is not None:
+        design = design.with_overrides(f=v.positive("f", f, "Hz"))
+    n_samples = v.integer("n_samples", n_samples, minimum=8)
+    if model is None:
+        model = TailModel.from_design(
+            design, drag=drag, armature_kgm2=None if include_armature else 0.0
+        )
+    table = joint_table(design)
+    T = table.period_s
+    t = np.arange(n_samples) * T / n_samples
+    q, qd, qdd = table.at(t)
+    tau = np.array([model.inverse(a, b, c) for a, b, c in zip(q, qd, qdd, strict=True)])
+    servos = design.fish.servos
+    limits = {
+        "torque_limit_nm": [s.torque_limit_nm for s in servos],
+        "speed_limit_rad_s": [s.speed_limit_rad_s for s in servos],
+        "angle_min_rad": [s.angle_min_rad for s in servos],
+        "angle_max_rad": [s.angle_max_rad for s in servos],
+    }
+    inputs = {
+        "design": design.name,
+        "f_hz": design.gait.wave.f,
+        "drag": model.params.drag,
+        "armature_kgm2": model.params.armature_kgm2.tolist(),
+        "n_samples": n_samples,
+        "period_s": T,
+        "rho_kg_m3": model.params.rho_kg_m3,
+    }
+    names = tuple(f"q{j + 1}" for j in range(model.n_links))
+    return ServoCheckResult(t, q, qd, qdd, tau, tau * qd, names, limits, inputs)
