@@ -15,7 +15,7 @@ __all__ = ["main"]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
-    click = _click_namespace()
+    import typer
 
     from caranx.cli._app import build_command
     from caranx.errors import ParameterError, SimulationError
@@ -24,20 +24,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = build_command()
     try:
         rv = command.main(args=args, prog_name="caranx", standalone_mode=False)
-    except click.exceptions.Exit as exc:
+    except typer.Exit as exc:
         return int(exc.exit_code)
-    except click.exceptions.Abort:
+    except typer.Abort:
         _err("aborted")
         return 130
-    except click.UsageError as exc:
-        hint = f" (see 'caranx {exc.ctx.command_path.split(' ', 1)[1]} --help')" if (
-            exc.ctx is not None and " " in exc.ctx.command_path
-        ) else " (see 'caranx --help')"
-        _err(f"{exc.format_message().splitlines()[0]}{hint}")
-        return 2
-    except click.ClickException as exc:
-        _err(exc.format_message().splitlines()[0])
-        return exc.exit_code
+    except typer.TyperException as exc:  # click-style usage errors (bad flag, bad value)
+        ctx = getattr(exc, "ctx", None)
+        if type(exc).__name__ == "NoArgsIsHelpError" and ctx is not None:
+            print(ctx.get_help())
+            return 0
+        message = exc.format_message().strip().splitlines()  # type: ignore[attr-defined]
+        path = ctx.command_path if ctx is not None else "caranx"
+        _err(f"{message[0] if message else type(exc).__name__} (see '{path} --help')")
+        return int(getattr(exc, "exit_code", 2))
     except ParameterError as exc:
         _err(str(exc))
         return 2
@@ -51,25 +51,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         _err("interrupted")
         return 130
     return int(rv) if isinstance(rv, int) else 0
-
-
-def _click_namespace():  # type: ignore[no-untyped-def]
-    """Click's exception classes: from ``click`` or, for Typer >= 0.26, its vendored copy."""
-    try:
-        import click
-
-        return click
-    except ImportError:
-        from types import SimpleNamespace
-
-        from typer import exceptions as te
-        from typer._click import exceptions as ce
-
-        return SimpleNamespace(
-            exceptions=SimpleNamespace(Exit=te.Exit, Abort=te.Abort),
-            UsageError=ce.UsageError,
-            ClickException=ce.ClickException,
-        )
 
 
 def _err(message: str) -> None:

@@ -11,6 +11,7 @@ import typer
 COMMAND_MODULES = (
     "caranx.cli.gait",
     "caranx.cli.reproduce",
+    "caranx.cli.dynamics",
 )
 
 

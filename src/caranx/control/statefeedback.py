@@ -16,7 +16,7 @@
 
 Default design choices (the paper's Table 3 is lost): poles of the paper controller are
 ``w_j (-zeta +- i sqrt(1 - zeta^2))`` per joint with ``w_j = w (1 + 0.15 (j - 1))`` (distinct,
-so never repeated beyond rank B), ``w = 30 rad/s``, ``zeta = 0.9``; LQR weights by Bryson's
+so never repeated beyond rank B), ``w = 30 rad/s``, ``zeta = 0.7``; LQR weights by Bryson's
 rule (1 deg angle error, 2 rad/s rate error, 0.01 rad s integral, half the stall torque).
 """
 
@@ -43,7 +43,7 @@ __all__ = [
 ]
 
 DEFAULT_POLE_W = 30.0
-DEFAULT_POLE_ZETA = 0.9
+DEFAULT_POLE_ZETA = 0.7
 
 
 def default_poles(

@@ -100,7 +100,10 @@ class ServoCheckResult:
             f"{'joint':>5} {'peak tau':>9} {'rms tau':>8} {'limit':>6} {'peak w':>7} "
             f"{'limit':>6} {'peak P':>7} {'mean P':>7} {'margin':>7}  ok"
         )
-        units = f"{'':>5} {'N m':>9} {'N m':>8} {'N m':>6} {'rad/s':>7} {'rad/s':>6} {'W':>7} {'W':>7} {'':>7}"
+        units = (
+            f"{'':>5} {'N m':>9} {'N m':>8} {'N m':>6} {'rad/s':>7} {'rad/s':>6} "
+            f"{'W':>7} {'W':>7} {'':>7}"
+        )
         rows = [head, units]
         for j, name in enumerate(s["joints"]):
             rows.append(

@@ -1,0 +1,123 @@
+"""The dynamics commands: JSON contracts, values against the library, exit codes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import caranx.cli._app as app_module
+from caranx.cli import main
+from caranx.dynamics.tail import TailModel
+from caranx.presets import get_preset
+
+
+@pytest.fixture(autouse=True)
+def _only_dynamics(monkeypatch: pytest.MonkeyPatch) -> None:
+    # test this module's commands on their own (other command modules are not needed here)
+    monkeypatch.setattr(app_module, "COMMAND_MODULES", ("caranx.cli.dynamics",))
+
+
+def _json(capsys: pytest.CaptureFixture[str], args: list[str]) -> dict:
+    assert main(args) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_equations_at_state_json(capsys: pytest.CaptureFixture[str]) -> None:
+    data = _json(
+        capsys, ["equations", "--at", "q=0.1,-0.2,0.3,0;qd=1,0,-2,0.5", "--format", "json"]
+    )
+    model = TailModel.from_design(get_preset("paper"))
+    q, qd = np.array([0.1, -0.2, 0.3, 0]), np.array([1, 0, -2, 0.5])
+    np.testing.assert_allclose(data["D"], model.mass_matrix(q))
+    np.testing.assert_allclose(data["C"], model.coriolis_matrix(q, qd))
+    np.testing.assert_allclose(data["G"], np.zeros(4))
+    np.testing.assert_allclose(data["drag"], model.drag(q, qd))
+    for key in ("length_m", "mass_kg", "inertia_kgm2", "com_m"):
+        assert len(data["links"][key]) == 4
+    assert data["links"]["length_m"] == [0.0625] * 4
+
+
+def test_equations_text_and_latex(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["equations"]) == 0
+    text = capsys.readouterr().out
+    assert "D[1,1] = " in text and "F_D[4] = " in text
+    assert main(["equations", "--latex"]) == 0
+    assert "\\begin{align*}" in capsys.readouterr().out
+
+
+def test_linearize_json(capsys: pytest.CaptureFixture[str]) -> None:
+    data = _json(capsys, ["linearize", "--format", "json"])
+    A = np.array(data["A"])
+    assert A.shape == (8, 8) and np.array(data["B"]).shape == (8, 4)
+    assert np.array(data["C"]).shape == (4, 8) and np.array(data["D"]).shape == (4, 4)
+    assert np.allclose(np.array(data["eigenvalues"]), 0.0)
+    assert data["controllable"] is True
+    sw = _json(capsys, ["linearize", "--about", "swimming", "--format", "json"])
+    assert sum(re < -1e-9 for re, _ in sw["eigenvalues"]) == 4
+
+
+def test_servo_check_json(capsys: pytest.CaptureFixture[str]) -> None:
+    data = _json(capsys, ["servo-check", "--format", "json"])
+    s = data["summary"]
+    assert len(s["peak_torque_nm"]) == 4 and s["all_ok"] is True
+    assert all(p <= lim for p, lim in zip(s["peak_torque_nm"], s["torque_limit_nm"], strict=True))
+
+
+def test_track_json_and_files(capsys: pytest.CaptureFixture[str], tmp_path) -> None:
+    data = _json(
+        capsys,
+        [
+            "track",
+            "--controller",
+            "pid",
+            "--duration",
+            "1.5",
+            "--out",
+            str(tmp_path),
+            "--format",
+            "json",
+        ],
+    )
+    m = data["metrics"]
+    assert len(m["rms_error_deg"]) == 4 and len(m["peak_error_deg"]) == 4
+    assert all(p >= r for p, r in zip(m["peak_error_deg"], m["rms_error_deg"], strict=True))
+    for name in (
+        "track.npz",
+        "track.csv",
+        "fig10_reference.png",
+        "fig11_closed_loop.png",
+        "fig12_error.png",
+    ):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["track", "--controller", "fuzzy"], "controller must be one of"),
+        (["track", "--controller", "paper", "--tune"], "--tune works with --controller pid"),
+        (["equations", "--at", "q=1,2"], "--at q must give 4 values"),
+        (["equations", "--at", "x=1"], "--at must look like"),
+        (["linearize", "--about", "moon"], "about must be one of"),
+        (["track", "--format", "yaml"], "--format must be one of"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], args: list[str], needle: str
+) -> None:
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_divergence_exits_1(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import caranx.dynamics.tail as tail
+
+    monkeypatch.setattr(tail, "DEFAULT_ARMATURE_KGM2", 0.0)  # stiff motor: the loop blows up
+    assert main(["track", "--controller", "pid", "--duration", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "diverged at t = " in err and err.count("\n") == 1
