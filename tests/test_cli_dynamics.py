@@ -39,6 +39,7 @@ def test_equations_at_state_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert data["links"]["length_m"] == [0.0625] * 4
 
 
+@pytest.mark.slow
 def test_equations_text_and_latex(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["equations"]) == 0
     text = capsys.readouterr().out

@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["StateLayout", "DynamicModel"]
+__all__ = ["DynamicModel", "StateLayout"]
 
 
 @dataclass(frozen=True)

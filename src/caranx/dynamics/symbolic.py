@@ -243,7 +243,7 @@ def evaluate(model: Any, q: Any, qd: Any) -> dict[str, np.ndarray]:
     return out
 
 
-def _tidy(expr: Any) -> Any:
+def _tidy_expr(expr: Any) -> Any:
     """Fold ``cos a cos b + sin a sin b`` into ``cos(a - b)`` (fast; printing only)."""
     import sympy as sp
     from sympy.simplify.fu import TR10i
@@ -251,9 +251,12 @@ def _tidy(expr: Any) -> Any:
     return sp.factor_terms(TR10i(sp.expand(expr)))
 
 
-def _terms(eq: TailEquations) -> list[tuple[str, Any]]:
+def _terms(eq: TailEquations, tidy: bool = True) -> list[tuple[str, Any]]:
     """(name, expression) rows to print: D, C, G entries, the normal velocities, F_D."""
     import sympy as sp
+
+    def _tidy(e: Any) -> Any:
+        return _tidy_expr(e) if tidy else e
 
     n = eq.n_links
     rows: list[tuple[str, Any]] = []
@@ -292,23 +295,24 @@ _HEADER = (
 )
 
 
-def equations_text(n_links: int) -> str:
-    """The equations of motion as plain text (sympy's string printer)."""
+def equations_text(n_links: int, *, tidy: bool = True) -> str:
+    """The equations of motion as plain text (sympy's string printer); ``tidy`` folds the
+    trigonometric products (a few seconds for N = 4)."""
     import sympy as sp
 
     eq = derive(n_links)
     lines = [_HEADER.format(n=n_links), ""]
-    lines += [f"{name} = {sp.sstr(expr)}" for name, expr in _terms(eq)]
+    lines += [f"{name} = {sp.sstr(expr)}" for name, expr in _terms(eq, tidy)]
     return "\n".join(lines) + "\n"
 
 
-def equations_latex(n_links: int) -> str:
+def equations_latex(n_links: int, *, tidy: bool = True) -> str:
     """The equations of motion as LaTeX (one ``align`` block)."""
     import sympy as sp
 
     eq = derive(n_links)
     rows = []
-    for name, expr in _terms(eq):
+    for name, expr in _terms(eq, tidy):
         base, _, idx = name.partition("[")
         idx = idx.rstrip("]").replace(",", "")
         sym = {"F_D": "F_{D", "v_tip": "v_{\\mathrm{tip}"}.get(base, base + "_{")

@@ -487,11 +487,13 @@ def _qdd_py(q, qd, tau, L, mu, I, A, k, l, scal, arm, out):  # type: ignore[no-u
         w[a] = sd
     cs = np.empty((n, n))
     sn = np.empty((n, n))
+    c1 = np.cos(phi)
+    s1 = np.sin(phi)
     for a in range(n):
         for b in range(n):
-            d = phi[a] - phi[b]
-            cs[a, b] = np.cos(d)
-            sn[a, b] = np.sin(d)
+            # cos/sin(phi_a - phi_b) from the N angles (2N trig calls instead of 2N^2)
+            cs[a, b] = c1[a] * c1[b] + s1[a] * s1[b]
+            sn[a, b] = s1[a] * c1[b] - c1[a] * s1[b]
     # M in phi coordinates and the phi-space generalised force f_phi = tau_phi - h_phi
     M = np.empty((n, n))
     for a in range(n):
@@ -505,7 +507,7 @@ def _qdd_py(q, qd, tau, L, mu, I, A, k, l, scal, arm, out):  # type: ignore[no-u
         acc = 0.0
         for b in range(n):
             acc += L[a, b] * sn[a, b] * w[b] * w[b]
-        hphi[a] = acc - mu[a] * (-gx * np.sin(phi[a]) + gy * np.cos(phi[a]))
+        hphi[a] = acc - mu[a] * (-gx * s1[a] + gy * c1[a])
     code = scal[4]
     if code == 1.0:
         for j in range(n):

@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 #: Step modules, in the order of the paper.
-STEP_MODULES = ("caranx.report.steps_gait",)
+STEP_MODULES = ("caranx.report.steps_gait", "caranx.report.steps_dynamics")
 
 
 @dataclass(frozen=True)
