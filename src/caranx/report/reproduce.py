@@ -39,9 +39,32 @@ __all__ = [
 #: Step modules, in the order of the paper.
 STEP_MODULES = (
     "caranx.report.steps_gait",
+    "caranx.report.steps_dynamics",
     "caranx.report.steps_swim",
     "caranx.report.steps_visual",
     "caranx.report.steps_pool",
+)
+
+#: The order steps run and appear in: the paper's (gait, dynamics, Fig 13, the pool's Figs 15
+#: and 16), then what goes beyond it (free swimming), then the animations, which show the free
+#: swimming run. Steps not named here run last, in module order.
+STEP_ORDER = (
+    "design",
+    "fig3",
+    "table1",
+    "table2",
+    "firmware",
+    "equations",
+    "state_space",
+    "servo_check",
+    "tracking",
+    "body3d",
+    "fig13",
+    "pool-forward",
+    "pool-turn",
+    "swim",
+    "turning",
+    "animations",
 )
 
 
@@ -151,7 +174,8 @@ def all_steps() -> list[Step]:
     steps: list[Step] = []
     for name in STEP_MODULES:
         steps.extend(importlib.import_module(name).STEPS)
-    return steps
+    rank = {name: i for i, name in enumerate(STEP_ORDER)}
+    return sorted(steps, key=lambda s: rank.get(s.name, len(rank)))
 
 
 def _assumptions_markdown(design_label: str) -> str:
