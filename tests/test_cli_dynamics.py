@@ -7,16 +7,9 @@ import json
 import numpy as np
 import pytest
 
-import caranx.cli._app as app_module
 from caranx.cli import main
 from caranx.dynamics.tail import TailModel
 from caranx.presets import get_preset
-
-
-@pytest.fixture(autouse=True)
-def _only_dynamics(monkeypatch: pytest.MonkeyPatch) -> None:
-    # test this module's commands on their own (other command modules are not needed here)
-    monkeypatch.setattr(app_module, "COMMAND_MODULES", ("caranx.cli.dynamics",))
 
 
 def _json(capsys: pytest.CaptureFixture[str], args: list[str]) -> dict:
