@@ -163,3 +163,17 @@ def test_shading_lights_faces_that_face_the_light() -> None:
     assert culled[bottom, 3] == 0.0 and culled[top, 3] == 1.0
     assert np.all(culled[n[:, 2] < -1e-9, 3] == 0.0)  # every face looking down is culled
     assert np.all(culled[n[:, 2] > 1e-9, 3] == 1.0)  # every face looking up is kept
+
+
+def test_time_series_csv_is_linked_not_inlined(tmp_path: Path) -> None:
+    from caranx.report.html import CSV_INLINE_MAX_ROWS, file_html
+
+    small = tmp_path / "small.csv"
+    small.write_text("f,speed\n" + "".join(f"{i},{i * 0.1}\n" for i in range(5)))
+    long = tmp_path / "long.csv"
+    long.write_text("t,x\n" + "".join(f"{i},{i}\n" for i in range(CSV_INLINE_MAX_ROWS + 1)))
+    wide = tmp_path / "wide.csv"
+    wide.write_text(",".join(f"c{i}" for i in range(20)) + "\n" + ",".join("1" * 20) + "\n")
+    assert "<table>" in file_html(tmp_path, "small.csv", ["small.csv"])
+    assert file_html(tmp_path, "long.csv", ["long.csv"]) == ""
+    assert file_html(tmp_path, "wide.csv", ["wide.csv"]) == ""

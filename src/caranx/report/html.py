@@ -105,6 +105,18 @@ def csv_to_html(path: str | Path, *, max_rows: int = CSV_PREVIEW_ROWS) -> str:
     return "\n".join(out)
 
 
+#: A CSV file is shown as a table only when it is a result table, not a run's time series.
+CSV_INLINE_MAX_ROWS = 60
+CSV_INLINE_MAX_COLUMNS = 12
+
+
+def _small_table(path: Path) -> bool:
+    with open(path, newline="", encoding="utf-8") as fh:
+        header = next(csv.reader([fh.readline()]), [])
+        n_rows = sum(1 for _ in fh)
+    return len(header) <= CSV_INLINE_MAX_COLUMNS and n_rows <= CSV_INLINE_MAX_ROWS
+
+
 def file_html(out: Path, rel: str, files: Sequence[str]) -> str:
     """How one file of a section appears in the page ('' when only linked).
 
@@ -133,6 +145,8 @@ def file_html(out: Path, rel: str, files: Sequence[str]) -> str:
             return ""  # the fallback of its video
         return f'<figure><img src="{_href(rel)}" alt="{name}">{caption}</figure>'
     if suffix == ".csv" and path.is_file():
+        if not _small_table(path):
+            return ""  # a run's time series: listed and linked, not inlined
         return f'<figure>{csv_to_html(path)}{caption}</figure>'
     if suffix == ".md" and path.is_file() and path.stat().st_size <= MARKDOWN_INLINE_MAX:
         return f'<figure>{render_markdown(path.read_text(encoding="utf-8"))}{caption}</figure>'
