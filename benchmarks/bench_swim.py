@@ -69,9 +69,14 @@ def bench_batch(n: int = 1000, duration: float = 10.0) -> dict[str, float]:
     t2 = time.perf_counter()
     cpu = time.process_time() - c1
     assert np.all(res.status == -1)
-    return {"designs_s": t1 - t0, "total_s": t2 - t0, "batch_s": t2 - t1, "cpu_s": cpu,
-            "speed_min": float(res.mean_speed_mps(5.0).min()),
-            "speed_max": float(res.mean_speed_mps(5.0).max())}
+    return {
+        "designs_s": t1 - t0,
+        "total_s": t2 - t0,
+        "batch_s": t2 - t1,
+        "cpu_s": cpu,
+        "speed_min": float(res.mean_speed_mps(5.0).min()),
+        "speed_max": float(res.mean_speed_mps(5.0).max()),
+    }
 
 
 def _mujoco_xml(design) -> str:
@@ -100,13 +105,15 @@ def _mujoco_xml(design) -> str:
         parts.append(f'{indent}  <joint name="q{j}" type="hinge" axis="0 0 1"/>')
         parts.append(
             f'{indent}  <geom type="ellipsoid" size="{l / 2} {link.width_m / 2} {depth / 2}" '
-            f'pos="{-l / 2} 0 0" mass="{link.mass_kg}" fluidshape="ellipsoid"/>')
+            f'pos="{-l / 2} 0 0" mass="{link.mass_kg}" fluidshape="ellipsoid"/>'
+        )
         if j == fish.n_links:
             fin = fish.caudal_fin
             parts.append(
                 f'{indent}  <geom type="ellipsoid" size="{fin.chord_m / 2} 0.003 '
                 f'{fin.span_m / 2}" pos="{-l + fin.chord_m / 2} 0 0" mass="0.005" '
-                'fluidshape="ellipsoid"/>')
+                'fluidshape="ellipsoid"/>'
+            )
         close.insert(0, f"{indent}</body>")
         pos = -l
         indent += "  "
@@ -115,8 +122,10 @@ def _mujoco_xml(design) -> str:
     for j in range(1, fish.n_links + 1):
         # the sign: MuJoCo's hinge about +z in a frame whose x points backwards bends the
         # tail to the right as caranx's positive joint angle does
-        parts.append(f'    <position joint="q{j}" kp="8" kv="0.08" ctrlrange="-1.0472 1.0472" '
-                     'forcerange="-0.92 0.92" forcelimited="true"/>')
+        parts.append(
+            f'    <position joint="q{j}" kp="8" kv="0.08" ctrlrange="-1.0472 1.0472" '
+            'forcerange="-0.92 0.92" forcelimited="true"/>'
+        )
     parts += ["  </actuator>", "</mujoco>"]
     return "\n".join(parts)
 
@@ -157,8 +166,7 @@ def bench_mujoco(duration: float = 10.0, repeat: int = 5) -> dict[str, float] | 
 
     roll()
     t_roll = _best(roll, repeat)
-    return {"loop_s": t_loop, "rollout_s": t_roll, "x_end_m": x_end,
-            "version": mujoco.__version__}
+    return {"loop_s": t_loop, "rollout_s": t_roll, "x_end_m": x_end, "version": mujoco.__version__}
 
 
 def main() -> None:
@@ -166,30 +174,40 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="100 gaits instead of 1,000")
     args = ap.parse_args()
     n = 100 if args.quick else 1000
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}"
+    )
     single = bench_single()
     for mode in ("prescribed", "actuated"):
         s, c = single[mode], single[mode + "_cpu"]
-        print(f"caranx {mode:10s} 10 s at 1 ms (euler): {s * 1e3:7.2f} ms wall = {10 / s:5.0f}x "
-              f"real time; {c * 1e3:7.2f} ms CPU = {10 / c:5.0f}x")
+        print(
+            f"caranx {mode:10s} 10 s at 1 ms (euler): {s * 1e3:7.2f} ms wall = {10 / s:5.0f}x "
+            f"real time; {c * 1e3:7.2f} ms CPU = {10 / c:5.0f}x"
+        )
     b = bench_batch(n)
-    print(f"caranx batch {n} gaits x 10 s: {b['batch_s']:.2f} s simulation + "
-          f"{b['designs_s']:.2f} s set-up = {b['total_s']:.2f} s wall, "
-          f"{b['cpu_s']:.2f} s CPU (all threads) "
-          f"(speeds {b['speed_min']:.3f}-{b['speed_max']:.3f} m/s)")
+    print(
+        f"caranx batch {n} gaits x 10 s: {b['batch_s']:.2f} s simulation + "
+        f"{b['designs_s']:.2f} s set-up = {b['total_s']:.2f} s wall, "
+        f"{b['cpu_s']:.2f} s CPU (all threads) "
+        f"(speeds {b['speed_min']:.3f}-{b['speed_max']:.3f} m/s)"
+    )
     mj = bench_mujoco()
     if mj is None:
         print("MuJoCo not installed: pip install 'caranx[bench]'")
         return
-    print(f"MuJoCo {mj['version']} 5-body swimmer 10 s at 1 ms: mj_step loop "
-          f"{mj['loop_s'] * 1e3:.1f} ms ({10 / mj['loop_s']:.0f}x real time), rollout "
-          f"{mj['rollout_s'] * 1e3:.1f} ms ({10 / mj['rollout_s']:.0f}x); swam to "
-          f"x = {mj['x_end_m']:.3f} m")
+    print(
+        f"MuJoCo {mj['version']} 5-body swimmer 10 s at 1 ms: mj_step loop "
+        f"{mj['loop_s'] * 1e3:.1f} ms ({10 / mj['loop_s']:.0f}x real time), rollout "
+        f"{mj['rollout_s'] * 1e3:.1f} ms ({10 / mj['rollout_s']:.0f}x); swam to "
+        f"x = {mj['x_end_m']:.3f} m"
+    )
     for mode in ("prescribed", "actuated"):
         s = single[mode]
-        print(f"ratio MuJoCo / caranx ({mode}): loop {mj['loop_s'] / s:.2f}, rollout "
-              f"{mj['rollout_s'] / s:.2f}")
+        print(
+            f"ratio MuJoCo / caranx ({mode}): loop {mj['loop_s'] / s:.2f}, rollout "
+            f"{mj['rollout_s'] / s:.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -49,7 +49,8 @@ def main() -> None:
         lambda: compute_joint_table(wave, design.fish.link_lengths, M=18, method="area"), 20
     )
     cold = cold_start()
-    print(f"machine: {platform.machine()} {platform.processor() or ''} python {platform.python_version()}")
+    machine = f"{platform.machine()} {platform.processor() or ''}".strip()
+    print(f"machine: {machine}, python {platform.python_version()}")
     print(f"18 x 4 chord table (warm):   {t_small * 1e3:8.3f} ms   (target < 1 ms)")
     print(f"1000 x 12 chord table:       {t_big * 1e3:8.3f} ms   (target < 50 ms)")
     print(f"18 x 4 area table (warm):    {t_area * 1e3:8.3f} ms")

@@ -7,8 +7,17 @@ import math
 
 import numpy as np
 
-REQUIRED = ("speed_mps", "speed_bl_per_s", "strouhal", "stride_m", "tail_amplitude_pp_m",
-            "head_sway_pp_m", "turning_radius_m", "mean_power_w", "cost_of_transport")
+REQUIRED = (
+    "speed_mps",
+    "speed_bl_per_s",
+    "strouhal",
+    "stride_m",
+    "tail_amplitude_pp_m",
+    "head_sway_pp_m",
+    "turning_radius_m",
+    "mean_power_w",
+    "cost_of_transport",
+)
 
 
 def test_swim_json_has_the_contract_keys(run_cli):
@@ -25,18 +34,36 @@ def test_swim_json_has_the_contract_keys(run_cli):
 
 
 def test_swim_turns_with_bias_and_writes_files(run_cli, tmp_path):
-    code, out, _ = run_cli("swim", "--duration", "6", "--bias-deg", "10,10,10,10", "--f", "1.2",
-                           "--c1", "0.25", "--format", "json", "--out", str(tmp_path))
+    code, out, _ = run_cli(
+        "swim",
+        "--duration",
+        "6",
+        "--bias-deg",
+        "10,10,10,10",
+        "--f",
+        "1.2",
+        "--c1",
+        "0.25",
+        "--format",
+        "json",
+        "--out",
+        str(tmp_path),
+    )
     assert code == 0
     d = json.loads(out)
     assert d["f_hz"] == 1.2 and d["c1"] == 0.25 and d["bias_deg"] == [10.0] * 4
     assert d["metrics"]["turning_radius_m"] > 0
-    for name in ("trajectory.csv", "forces.csv", "path.png", "speed.png", "forces.png",
-                 "metrics.json"):
+    for name in (
+        "trajectory.csv",
+        "forces.csv",
+        "path.png",
+        "speed.png",
+        "forces.png",
+        "metrics.json",
+    ):
         assert (tmp_path / name).stat().st_size > 0
     forces = np.genfromtxt(tmp_path / "forces.csv", delimiter=",", names=True)
-    parts = sum(forces[f"{b}_reactive_fwd_n"] for b in ("head", "link1", "link2", "link3",
-                                                          "link4"))
+    parts = sum(forces[f"{b}_reactive_fwd_n"] for b in ("head", "link1", "link2", "link3", "link4"))
     assert np.allclose(parts, forces["thrust_n"], rtol=1e-6, atol=1e-8)  # %.8g in the file
     saved = json.loads((tmp_path / "metrics.json").read_text())
     assert saved["metrics"] == d["metrics"]
@@ -48,14 +75,19 @@ def test_swim_actuated_text(run_cli):
     code, out, _ = run_cli("swim", "--duration", "4", "--mode", "actuated", "--fluid", "resistive")
     assert code == 0
     assert "speed" in out and "Strouhal" in out and "actuated" in out
-    code, out, _ = run_cli("swim", "--duration", "4", "--mode", "actuated", "--servo", "pid",
-                           "--format", "json")
+    code, out, _ = run_cli(
+        "swim", "--duration", "4", "--mode", "actuated", "--servo", "pid", "--format", "json"
+    )
     assert code == 0 and json.loads(out)["servo"] == "pid"
 
 
 def test_swim_errors_are_one_line(run_cli):
-    for args, word in ((("--fluid", "water"), "fluid"), (("--mode", "towed"), "mode"),
-                       (("--duration", "-1"), "duration"), (("--format", "csv"), "format")):
+    for args, word in (
+        (("--fluid", "water"), "fluid"),
+        (("--mode", "towed"), "mode"),
+        (("--duration", "-1"), "duration"),
+        (("--format", "csv"), "format"),
+    ):
         code, out, err = run_cli("swim", *args)
         assert code == 2 and out == ""
         assert err.startswith("caranx: error:") and word in err and len(err.splitlines()) == 1

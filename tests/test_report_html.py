@@ -63,8 +63,15 @@ def test_csv_preview(tmp_path: Path) -> None:
 
 
 def _fake_report(tmp_path: Path) -> tuple[str, list[str]]:
-    files = ["figures/a.png", "anim/a.mp4", "anim/a.gif", "anim/b.gif", "data/run.csv",
-             "tables/t.md", "body/fish.glb"]
+    files = [
+        "figures/a.png",
+        "anim/a.mp4",
+        "anim/a.gif",
+        "anim/b.gif",
+        "data/run.csv",
+        "tables/t.md",
+        "body/fish.glb",
+    ]
     for rel in files:
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / rel).write_bytes(b"x")
@@ -76,7 +83,11 @@ def _fake_report(tmp_path: Path) -> tuple[str, list[str]]:
     ]
     outcomes = [StepOutcome("s1", "one", True, 0.5), StepOutcome("s2", "two", False, 0.1, "Boom")]
     page = build_index_html(
-        tmp_path, title="T", description="D", outcomes=outcomes, sections=sections,
+        tmp_path,
+        title="T",
+        description="D",
+        outcomes=outcomes,
+        sections=sections,
         assumptions_markdown="| parameter | source |\n|---|---|\n| `x` | paper |",
         files=[*files, "summary.md"],
     )
@@ -92,8 +103,11 @@ def test_page_shows_every_file_and_needs_no_network(tmp_path: Path) -> None:
     assert sources == [("anim/a.mp4", "video/mp4")]
     # the GIF of the video is its fallback inside <video>, not shown twice; b.gif stands alone
     assert imgs.count("anim/a.gif") == 1 and "anim/b.gif" in imgs and "figures/a.png" in imgs
-    parents = dict((a.get("src"), par) for (t, a), (_, par) in zip(p.tags, p.parents,
-                                                                   strict=True) if t == "img")
+    parents = dict(
+        (a.get("src"), par)
+        for (t, a), (_, par) in zip(p.tags, p.parents, strict=True)
+        if t == "img"
+    )
     assert "video" in parents["anim/a.gif"] and "video" not in parents["anim/b.gif"]
     assert set(files) | {"summary.md"} <= links  # every file is linked
     # tables from CSV and Markdown are rendered

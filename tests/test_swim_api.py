@@ -113,8 +113,9 @@ def test_current_is_galilean(paper):
     """In a uniform current the run is the still-water run carried along by the water."""
     cur = (0.1, -0.04)
     still = simulate_swim(paper, 1.0, method="rk4")
-    moving = simulate_swim(paper, 1.0, method="rk4", current_mps=cur,
-                           initial_velocity=(cur[0], cur[1], 0.0))
+    moving = simulate_swim(
+        paper, 1.0, method="rk4", current_mps=cur, initial_velocity=(cur[0], cur[1], 0.0)
+    )
     shift = np.outer(moving.t, cur)
     assert np.allclose(moving.q[:, :2] - shift, still.q[:, :2], atol=1e-10)
     assert np.allclose(moving.q[:, 2:], still.q[:, 2:], atol=1e-10)
@@ -133,8 +134,10 @@ def test_every_fluid_model_runs(paper, name):
 
         def com(i):
             kin = kinematics(m, res.q[i], res.qd[i])
-            return ((mass[:, None] * kin.com).sum(axis=0) / mass.sum(),
-                    (mass[:, None] * kin.com_vel).sum(axis=0) / mass.sum())
+            return (
+                (mass[:, None] * kin.com).sum(axis=0) / mass.sum(),
+                (mass[:, None] * kin.com_vel).sum(axis=0) / mass.sum(),
+            )
 
         c0, v0 = com(0)
         c1, _ = com(res.t.size - 1)
@@ -205,8 +208,12 @@ def test_divergence_raises_with_time_and_state(paper):
 @pytest.mark.parametrize("n_links", [1, 2, 7])
 def test_any_number_of_links_swims(n_links):
     d = get_preset("paper").with_overrides(links_m=[0.25 / n_links] * n_links)
-    for mode, servo in (("prescribed", "hobby"), ("actuated", "hobby"), ("actuated", "pd"),
-                        ("actuated", "pid")):
+    for mode, servo in (
+        ("prescribed", "hobby"),
+        ("actuated", "hobby"),
+        ("actuated", "pd"),
+        ("actuated", "pid"),
+    ):
         res = simulate_swim(d, 3.0, mode=mode, servo=servo)
         assert res.q.shape[1] == 3 + n_links and res.joint_torque.shape[1] == n_links
         assert np.all(np.isfinite(res.q))
@@ -239,8 +246,9 @@ def test_batch_equals_single_runs(paper):
         simulate_batch([paper, paper.with_overrides(links_m=[0.1, 0.15])], 1.0)
 
 
-@pytest.mark.parametrize("module", ["caranx.swim.simulate", "caranx.swim.result",
-                                    "caranx.swim.studies"])
+@pytest.mark.parametrize(
+    "module", ["caranx.swim.simulate", "caranx.swim.result", "caranx.swim.studies"]
+)
 def test_docstring_examples_run(module):
     import doctest
     import importlib

@@ -46,11 +46,27 @@ def test_kernel_equals_reference(n_links, fluid):
         kin = model.kinematics(p, q, qd)
         pt = kin.com[n_links] + el[0, 0] * kin.t[n_links] + el[0, 1] * kin.n[n_links]
         qdd_ref, app_ref = model.solve_accelerations(
-            p, q, qd, qk, free, tau, ext_body=eb, ext_point=pt[None], ext_force=ef)
+            p, q, qd, qk, free, tau, ext_body=eb, ext_point=pt[None], ext_force=ef
+        )
         qdd = np.where(free, 0.0, qk)
         app = np.zeros(n)
-        K.accel(q, qd, qdd, free, tau, np.zeros(n), p.bodies, p.segments, p.scalars, eb, el,
-                ef, _work(n), app, True)
+        K.accel(
+            q,
+            qd,
+            qdd,
+            free,
+            tau,
+            np.zeros(n),
+            p.bodies,
+            p.segments,
+            p.scalars,
+            eb,
+            el,
+            ef,
+            _work(n),
+            app,
+            True,
+        )
         assert np.allclose(qdd, qdd_ref, rtol=1e-11, atol=1e-11 * np.max(np.abs(qdd_ref)))
         assert np.allclose(app, app_ref, rtol=1e-11, atol=1e-11 * np.max(np.abs(app_ref)))
 
@@ -83,10 +99,9 @@ def test_rigid_bias_forces_follow_from_the_lagrangian():
         return model.mass_matrix(p, model.kinematics(p, qq, qd))[0]
 
     dMdt = (M_of(q + eps * qd) - M_of(q - eps * qd)) / (2 * eps)
-    grad = np.array([
-        0.5 * qd @ ((M_of(q + eps * e) - M_of(q - eps * e)) / (2 * eps)) @ qd
-        for e in np.eye(7)
-    ])
+    grad = np.array(
+        [0.5 * qd @ ((M_of(q + eps * e) - M_of(q - eps * e)) / (2 * eps)) @ qd for e in np.eye(7)]
+    )
     _, h = model.mass_matrix(p, model.kinematics(p, q, qd))
     assert np.allclose(h, dMdt @ qd - grad, atol=1e-7 * np.max(np.abs(h)))
 
@@ -117,8 +132,7 @@ def test_added_mass_uses_the_inertial_normal_acceleration():
 
 def test_gait_eval_plays_the_joint_table(paper):
     shape = gait_shape(paper, "table")
-    ramp = GaitRamp.start(shape, GaitCommand(paper.gait.wave.f, 1.0, (0.05, 0.0, -0.02, 0.01)),
-                          0.5)
+    ramp = GaitRamp.start(shape, GaitCommand(paper.gait.wave.f, 1.0, (0.05, 0.0, -0.02, 0.01)), 0.5)
     t = np.linspace(0, 2.3, 37)
     d = paper.with_overrides(bias_rad=[0.05, 0.0, -0.02, 0.01])
     ref_q, ref_qd, ref_qdd = joint_table(d).at(t)
@@ -231,8 +245,9 @@ def test_actuated_hobby_servo_equals_issue3_servo_model_on_the_reference(paper):
     from caranx.swim.simulate import SwimSimulator
 
     dt, steps = 2e-4, 400
-    sim = SwimSimulator(paper, mode="actuated", servo="hobby", method="rk4", dt=dt,
-                        record_dt=dt * 40)
+    sim = SwimSimulator(
+        paper, mode="actuated", servo="hobby", method="rk4", dt=dt, record_dt=dt * 40
+    )
     x = sim.x
     sim.advance(dt * steps)
     res = sim.result()
@@ -277,16 +292,14 @@ def test_actuated_pid_equals_issue3_pid_class_on_the_reference(paper):
     from caranx.swim.simulate import SwimSimulator
 
     dt, steps = 2e-4, 400
-    sim = SwimSimulator(paper, mode="actuated", servo="pid", method="rk4", dt=dt,
-                        record_dt=dt * 40)
+    sim = SwimSimulator(paper, mode="actuated", servo="pid", method="rk4", dt=dt, record_dt=dt * 40)
     x = sim.x
     sim.advance(dt * steps)
     res = sim.result()
     o = sim.options
     p, shape, ramp = sim.params, sim.shape, sim._ramp
     ts = np.array([s.torque_limit_nm for s in paper.fish.servos])
-    pid = PID(o.pid_kp, o.pid_ki, o.pid_kd, dt=dt, tf=o.pid_tf, u_min=-ts, u_max=ts,
-              n_joints=4)
+    pid = PID(o.pid_kp, o.pid_ki, o.pid_kd, dt=dt, tf=o.pid_tf, u_min=-ts, u_max=ts, n_joints=4)
     free = np.ones(7, dtype=bool)
 
     def f(xx, u):

@@ -35,9 +35,7 @@ def _momenta(p, q, qd):
     m = p.bodies[:, MASS]
     lin = (m[:, None] * kin.com_vel).sum(axis=0)
     r, v = kin.com, kin.com_vel
-    ang = np.sum(m * (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0])) + np.sum(
-        p.bodies[:, 1] * kin.omega
-    )
+    ang = np.sum(m * (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0])) + np.sum(p.bodies[:, 1] * kin.omega)
     return lin, ang
 
 
@@ -45,8 +43,15 @@ def _momenta(p, q, qd):
 def test_momentum_conserved_without_water(n_links):
     """rho = 0, joints driven: linear and angular momentum of the chain stay constant."""
     d = get_preset("paper").with_overrides(links_m=[0.25 / n_links] * n_links, c1=0.4)
-    res = simulate_swim(d, 1.0, fluid="none", method="rk4", dt=1e-3, record_dt=0.01,
-                        initial_velocity=(0.1, -0.05, 0.3))
+    res = simulate_swim(
+        d,
+        1.0,
+        fluid="none",
+        method="rk4",
+        dt=1e-3,
+        record_dt=0.01,
+        initial_velocity=(0.1, -0.05, 0.3),
+    )
     p = swim_params(d.fish, "none")
     lin0, ang0 = _momenta(p, res.q[0], res.qd[0])
     lin_scale = d.fish.total_mass_kg * 0.3
@@ -71,9 +76,12 @@ def test_added_mass_of_a_plate_link_matches_closed_form():
     h, l, rho = 0.06, 0.08, 1000.0
     plate = Link(length_m=l, mass_kg=0.05, depth_m=h, depth_aft_m=h)
     taper = Link(length_m=l, mass_kg=0.05, depth_m=0.07, depth_aft_m=0.03)
-    fish = dataclasses.replace(base, links=(plate, taper, plate),
-                               caudal_fin=dataclasses.replace(base.caudal_fin, chord_m=0.02),
-                               servos=base.servos[:3])
+    fish = dataclasses.replace(
+        base,
+        links=(plate, taper, plate),
+        caudal_fin=dataclasses.replace(base.caudal_fin, chord_m=0.02),
+        servos=base.servos[:3],
+    )
     g = strip_geometry(fish, rho)
     m0 = math.pi * rho * h**2 * l / 4
     assert math.isclose(g.m0[1], m0, rel_tol=1e-12)
@@ -196,9 +204,17 @@ def test_towed_thrust_and_froude_efficiency_match_lighthill_1960(U):
     mean thrust = 1/4 m_L (w^2 - U^2 k^2) H^2 and efficiency (1 + U/c)/2, within 3 %."""
     L = 0.25
     d = _many_links(20, c1=0.02, c2=-0.02 / (2 * L))
-    res = simulate_swim(d, 1.0, fluid="reactive", hold=("x", "y", "psi"),
-                        initial_velocity=(U, 0.0, 0.0), method="rk4", dt=1e-3,
-                        record_dt=1e-3, source="wave")
+    res = simulate_swim(
+        d,
+        1.0,
+        fluid="reactive",
+        hold=("x", "y", "psi"),
+        initial_velocity=(U, 0.0, 0.0),
+        method="rk4",
+        dt=1e-3,
+        record_dt=1e-3,
+        source="wave",
+    )
     thrust = -np.mean(res.head_applied[:-1, 0])  # the tow holds the fish back
     joint_power = np.mean(res.joint_power_w[:-1])
     eta = thrust * U / joint_power
@@ -211,8 +227,16 @@ def test_self_propelled_speed_matches_closed_form():
     """Sway and yaw held, surge free, reactive forces against the lumped quadratic drag:
     U* = w H sqrt(m_L) / sqrt(m_L (k^2 H^2 + H'^2) + 2 rho C_D S), within 5 %."""
     d = _many_links(20, c1=0.04, c2=0.0, head_mass=0.3)
-    res = simulate_swim(d, 20.0, fluid="reactive", head_drag=True, hold=("y", "psi"),
-                        method="heun", dt=1e-3, source="wave")
+    res = simulate_swim(
+        d,
+        20.0,
+        fluid="reactive",
+        head_drag=True,
+        hold=("y", "psi"),
+        method="heun",
+        dt=1e-3,
+        source="wave",
+    )
     U = res.metrics(settle_s=16.0).speed_mps
     _, _, mL, H, Hp = _lighthill_1960(d, 0.0)
     rcs = d.fish.hydro.rho_kg_m3 * d.fish.hydro.cd_lumped * d.fish.hydro.lumped_area_m2
@@ -220,8 +244,9 @@ def test_self_propelled_speed_matches_closed_form():
     U_star = w * H * math.sqrt(mL) / math.sqrt(mL * (k**2 * H**2 + Hp**2) + 2 * rcs)
     assert abs(U / U_star - 1) < 0.05
     # head free: recoil shrinks the tail amplitude and the speed falls below U*
-    free = simulate_swim(d, 20.0, fluid="reactive", head_drag=True, method="heun",
-                         source="wave").metrics(settle_s=16.0)
+    free = simulate_swim(
+        d, 20.0, fluid="reactive", head_drag=True, method="heun", source="wave"
+    ).metrics(settle_s=16.0)
     assert free.speed_mps < U
     assert free.tail_amplitude_pp_m < 2 * H
 
@@ -282,9 +307,12 @@ def _plate_fish():
 
     base = get_preset("paper").fish
     plate = Link(length_m=0.08, mass_kg=0.05, depth_m=0.06, depth_aft_m=0.06)
-    return dataclasses.replace(base, links=(plate, plate),
-                               caudal_fin=dataclasses.replace(base.caudal_fin, chord_m=0.02),
-                               servos=base.servos[:2])
+    return dataclasses.replace(
+        base,
+        links=(plate, plate),
+        caudal_fin=dataclasses.replace(base.caudal_fin, chord_m=0.02),
+        servos=base.servos[:2],
+    )
 
 
 def test_resistive_drag_of_a_spinning_plate_link_matches_closed_form():
@@ -307,8 +335,9 @@ def test_resistive_drag_of_a_spinning_plate_link_matches_closed_form():
     F, T = _resistive_normal(p, 1, wc, omega)
     dens = lambda x: -0.5 * rho * cd * h * abs(wc + omega * x) * (wc + omega * x)  # noqa: E731
     assert math.isclose(F, quad(dens, -a, a, points=[-wc / omega])[0], rel_tol=1e-10)
-    assert math.isclose(T, quad(lambda x: x * dens(x), -a, a, points=[-wc / omega])[0],
-                        rel_tol=1e-10)
+    assert math.isclose(
+        T, quad(lambda x: x * dens(x), -a, a, points=[-wc / omega])[0], rel_tol=1e-10
+    )
 
 
 def test_resistive_and_paper_drag_of_a_straight_fish_in_translation(paper):
@@ -328,8 +357,10 @@ def test_resistive_and_paper_drag_of_a_straight_fish_in_translation(paper):
         if name == "resistive":
             expect = -0.5 * rho * hy.cd_normal * 0.2**2 * p.geometry.side_area.sum()
         else:
-            expect = (-0.5 * rho * hy.cd_normal * 0.2**2 * p.geometry.side_area[1:].sum()
-                      - 0.5 * rho * hy.cd_lumped * hy.lumped_area_m2 * 0.2**2)
+            expect = (
+                -0.5 * rho * hy.cd_normal * 0.2**2 * p.geometry.side_area[1:].sum()
+                - 0.5 * rho * hy.cd_lumped * hy.lumped_area_m2 * 0.2**2
+            )
         assert math.isclose(Fy, expect, rel_tol=1e-12)
     p = swim_params(fish, "resistive")
     fwd = np.zeros(7)

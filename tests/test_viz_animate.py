@@ -41,7 +41,8 @@ def _mp4_frames(path) -> tuple[dict, list[np.ndarray]]:
     fps = float(re.search(r"([\d.]+) fps", stream).group(1))
     raw = subprocess.run(
         [exe, "-v", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
-        capture_output=True, check=True,
+        capture_output=True,
+        check=True,
     ).stdout
     assert len(raw) % (w * h * 3) == 0
     frames = list(np.frombuffer(raw, np.uint8).reshape(-1, h, w, 3))
@@ -61,8 +62,9 @@ def _gif(path) -> tuple[int, list[int], tuple[int, int]]:
 def test_straight_motion_plays_the_table_on_a_straight_head(n: int) -> None:
     design = _design(n)
     table = joint_table(design)
-    m = SwimMotion.straight(design.fish, table, speed_m_s=0.3, duration_s=1.5, fps=12,
-                            heading_rad=0.5)
+    m = SwimMotion.straight(
+        design.fish, table, speed_m_s=0.3, duration_s=1.5, fps=12, heading_rad=0.5
+    )
     assert m.n_frames == 18 and m.n_links == n
     assert np.allclose(m.t, np.arange(18) / 12)
     assert np.allclose(m.head_pose[:, 0], 0.3 * m.t * np.cos(0.5))
@@ -86,22 +88,29 @@ def test_motion_is_validated() -> None:
     with pytest.raises(ParameterError, match="one column per joint"):
         render_top_frames(design.fish, m, size_px=SMALL)
     with pytest.raises(ParameterError, match="multiples of 16"):
-        render_top_frames(design.fish, SwimMotion(t, np.zeros((3, 3)), np.zeros((3, 4))),
-                          size_px=(100, 96))
+        render_top_frames(
+            design.fish, SwimMotion(t, np.zeros((3, 3)), np.zeros((3, 4))), size_px=(100, 96)
+        )
 
 
 @pytest.mark.parametrize("view", ["top", "3d"])
 def test_mp4_and_gif_decode_with_every_frame(view: str, tmp_path) -> None:
     design = _design(4)
     rng = np.random.default_rng(1)
-    m = SwimMotion.straight(design.fish, joint_table(design), speed_m_s=0.2, duration_s=0.7,
-                            fps=10)
+    m = SwimMotion.straight(design.fish, joint_table(design), speed_m_s=0.2, duration_s=0.7, fps=10)
     if view == "top":
         m = SwimMotion(m.t, m.head_pose, m.q, rng.normal(size=(m.n_frames, 4, 2)), "forces")
     calls: list[tuple[int, int]] = []
     animate = animate_top if view == "top" else animate_3d
-    res = animate(design.fish, m, mp4=tmp_path / "a.mp4", gif=tmp_path / "a.gif", fps=10,
-                  size_px=SMALL, progress=lambda i, n: calls.append((i, n)))
+    res = animate(
+        design.fish,
+        m,
+        mp4=tmp_path / "a.mp4",
+        gif=tmp_path / "a.gif",
+        fps=10,
+        size_px=SMALL,
+        progress=lambda i, n: calls.append((i, n)),
+    )
     assert calls == [(i + 1, 7) for i in range(7)]
     assert res.n_frames == 7 and res.size_px == SMALL
     meta, frames = _mp4_frames(res.mp4)
@@ -111,10 +120,14 @@ def test_mp4_and_gif_decode_with_every_frame(view: str, tmp_path) -> None:
     assert n_gif == 7 and size == SMALL
     assert durations == [100] * 7  # 10 frames per second
     # The MP4 frames are the rendered frames, up to lossy compression.
-    rendered = (render_top_frames(design.fish, m, size_px=SMALL) if view == "top" else None)
+    rendered = render_top_frames(design.fish, m, size_px=SMALL) if view == "top" else None
     if rendered is not None:
-        err = np.mean([np.abs(a.astype(int) - b.astype(int)).mean()
-                       for a, b in zip(rendered, frames, strict=True)])
+        err = np.mean(
+            [
+                np.abs(a.astype(int) - b.astype(int)).mean()
+                for a, b in zip(rendered, frames, strict=True)
+            ]
+        )
         assert err < 6.0
 
 
@@ -183,14 +196,20 @@ def test_visual_step_shows_a_given_run(tmp_path) -> None:
     q = joint_table(design).at(t)[0]
     pose = np.column_stack([0.1 * t, 0.02 * np.sin(2 * np.pi * t), np.zeros_like(t)])
     forces = np.ones((t.size, 4, 2))
-    ctx = ReproduceContext(out=tmp_path, design=design, design_label="paper", quick=True,
-                           data={"swim_motion": SwimMotion(t, pose, q, forces, "free swim")})
+    ctx = ReproduceContext(
+        out=tmp_path,
+        design=design,
+        design_label="paper",
+        quick=True,
+        data={"swim_motion": SwimMotion(t, pose, q, forces, "free swim")},
+    )
     step = next(s for s in STEPS if s.name == "animations")
     step.run(ctx)
     (section,) = ctx.sections
     assert "`free swim`" in section.markdown
-    assert set(section.files) == {f"animations/swim_{v}.{e}" for v in ("top", "3d")
-                                  for e in ("mp4", "gif")}
+    assert set(section.files) == {
+        f"animations/swim_{v}.{e}" for v in ("top", "3d") for e in ("mp4", "gif")
+    }
     for view in ("top", "3d"):  # quick: the last 1 s period at 8 fps, both ends: 9 frames
         _, frames = _mp4_frames(tmp_path / f"animations/swim_{view}.mp4")
         assert len(frames) == 9

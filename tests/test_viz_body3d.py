@@ -43,8 +43,9 @@ def test_rest_extents_are_the_designs(n: int) -> None:
     assert ext[1] == pytest.approx(max_width, abs=1e-12)
     assert ext[2] == pytest.approx(max_depth, abs=1e-12)
     # the largest depth is the caudal fin span or the head depth, and it is centred on z = 0
-    assert max_depth == pytest.approx(max(fish.caudal_fin.span_m, fish.head.depth_m, max(
-        link.depth_m for link in fish.links)))
+    assert max_depth == pytest.approx(
+        max(fish.caudal_fin.span_m, fish.head.depth_m, max(link.depth_m for link in fish.links))
+    )
     assert v[:, 2].max() == pytest.approx(-v[:, 2].min(), abs=1e-12)
     # the nose is the head length ahead of joint 1, which is com_to_joint behind the CoM
     assert v[:, 0].max() == pytest.approx(fish.head.length_m - fish.head.com_to_joint_m)
@@ -56,7 +57,10 @@ def test_parts_are_closed_and_outward_when_bent(n: int) -> None:
     fish = _fish(n)
     mesh = body_mesh(fish)
     assert [p.name for p in mesh.parts] == [
-        "body", "caudal_fin", "pectoral_fin_right", "pectoral_fin_left"
+        "body",
+        "caudal_fin",
+        "pectoral_fin_right",
+        "pectoral_fin_left",
     ]
     for pose, q in [(np.zeros(3), np.zeros(n)), _random_pose(rng, n)]:
         vert = mesh.vertices(pose, q)

@@ -48,8 +48,17 @@ def swim(
     from caranx.swim.simulate import simulate_swim
 
     check_format(format, ("text", "json"))
-    res = simulate_swim(design, duration, mode=mode, fluid=fluid, head_drag=head_drag, dt=dt,
-                        method=integrator, source=source, servo=servo)
+    res = simulate_swim(
+        design,
+        duration,
+        mode=mode,
+        fluid=fluid,
+        head_drag=head_drag,
+        dt=dt,
+        method=integrator,
+        source=source,
+        servo=servo,
+    )
     m = res.metrics()
     data: dict[str, Any] = {
         "design": design_label,
@@ -64,8 +73,11 @@ def swim(
         "bias_deg": [math.degrees(b) for b in design.gait.bias_for(design.fish.n_links)],
         "body_length_m": design.fish.body_length_m,
         "metrics": m.to_dict(),
-        "units": {"cost_of_transport": "J/(kg m)", "head_yaw_pp_rad": "rad",
-                  "yaw_rate_rad_s": "rad/s"},
+        "units": {
+            "cost_of_transport": "J/(kg m)",
+            "head_yaw_pp_rad": "rad",
+            "yaw_rate_rad_s": "rad/s",
+        },
         "files": [],
     }
     if out is not None:
@@ -75,17 +87,25 @@ def swim(
         return
     st = "-" if m.strouhal is None else f"{m.strouhal:.3f}"
     radius = "straight" if m.turning_radius_m is None else f"{m.turning_radius_m:.3f} m"
-    print(f"free swimming of '{design_label}' for {duration:g} s ({mode}, {res.fluid_name}, "
-          f"{integrator} dt = {dt:g} s); averages over {m.window_s[0]:g}-{m.window_s[1]:g} s")
+    print(
+        f"free swimming of '{design_label}' for {duration:g} s ({mode}, {res.fluid_name}, "
+        f"{integrator} dt = {dt:g} s); averages over {m.window_s[0]:g}-{m.window_s[1]:g} s"
+    )
     print(f"speed           {m.speed_mps:.4f} m/s = {m.speed_bl_per_s:.3f} body lengths/s")
-    print(f"Strouhal        {st}  (f = {m.frequency_hz:g} Hz, tail amplitude "
-          f"{m.tail_amplitude_pp_m * 1e3:.1f} mm peak to peak)")
+    print(
+        f"Strouhal        {st}  (f = {m.frequency_hz:g} Hz, tail amplitude "
+        f"{m.tail_amplitude_pp_m * 1e3:.1f} mm peak to peak)"
+    )
     print(f"stride          {m.stride_m:.4f} m per beat")
-    print(f"head recoil     sway {m.head_sway_pp_m * 1e3:.2f} mm, yaw "
-          f"{math.degrees(m.head_yaw_pp_rad):.2f} deg peak to peak")
+    print(
+        f"head recoil     sway {m.head_sway_pp_m * 1e3:.2f} mm, yaw "
+        f"{math.degrees(m.head_yaw_pp_rad):.2f} deg peak to peak"
+    )
     print(f"turning         radius {radius}, yaw rate {math.degrees(m.yaw_rate_rad_s):.2f} deg/s")
-    print(f"power           {m.mean_power_w:.4f} W mean; cost of transport "
-          f"{'-' if m.cost_of_transport is None else f'{m.cost_of_transport:.4f}'} J/(kg m)")
+    print(
+        f"power           {m.mean_power_w:.4f} W mean; cost of transport "
+        f"{'-' if m.cost_of_transport is None else f'{m.cost_of_transport:.4f}'} J/(kg m)"
+    )
     print("peak torque     " + ", ".join(f"{x:.3f}" for x in m.peak_joint_torque_nm) + " N m")
     for f in data["files"]:
         print(f"wrote {f}")
@@ -110,8 +130,11 @@ def _write_outputs(res: Any, out: Path, data: dict[str, Any]) -> list[str]:
     fs = force_series(res)
     atomic_write_text(out / "forces.csv", _forces_csv(fs))
     files.append(str(out / "forces.csv"))
-    for name, fig in (("path.png", plot_path(res)), ("speed.png", plot_speed(res)),
-                      ("forces.png", plot_forces(fs))):
+    for name, fig in (
+        ("path.png", plot_path(res)),
+        ("speed.png", plot_speed(res)),
+        ("forces.png", plot_forces(fs)),
+    ):
         try:
             with atomic_open(out / name, "wb") as fh:
                 fig.savefig(fh, format="png", dpi=110, bbox_inches="tight")
@@ -119,8 +142,9 @@ def _write_outputs(res: Any, out: Path, data: dict[str, Any]) -> list[str]:
             plt.close(fig)
         files.append(str(out / name))
     files.append(str(out / "metrics.json"))
-    atomic_write_text(out / "metrics.json",
-                      json.dumps({**data, "files": files}, indent=2, allow_nan=False) + "\n")
+    atomic_write_text(
+        out / "metrics.json", json.dumps({**data, "files": files}, indent=2, allow_nan=False) + "\n"
+    )
     return files
 
 
@@ -130,8 +154,7 @@ def _forces_csv(fs: Any) -> str:
 
     import numpy as np
 
-    cols = {"t_s": fs.t, "thrust_n": fs.thrust_n, "drag_n": fs.drag_n,
-            "lateral_n": fs.lateral_n}
+    cols = {"t_s": fs.t, "thrust_n": fs.thrust_n, "drag_n": fs.drag_n, "lateral_n": fs.lateral_n}
     for b in range(fs.link_reactive_n.shape[1]):
         name = "head" if b == 0 else f"link{b}"
         for kind, arr in (("reactive", fs.link_reactive_n), ("resistive", fs.link_resistive_n)):

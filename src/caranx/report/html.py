@@ -94,7 +94,8 @@ def csv_to_html(path: str | Path, *, max_rows: int = CSV_PREVIEW_ROWS) -> str:
     out.append("</tr></thead><tbody>")
     for row in body[:max_rows]:
         cells = [
-            f'<td class="num">{html.escape(c)}</td>' if _is_number(c)
+            f'<td class="num">{html.escape(c)}</td>'
+            if _is_number(c)
             else f"<td>{html.escape(c)}</td>"
             for c in row
         ]
@@ -133,8 +134,9 @@ def file_html(out: Path, rel: str, files: Sequence[str]) -> str:
     if suffix == ".mp4":
         gif = str(Path(rel).with_suffix(".gif"))
         fallback = (
-            f'<img src="{_href(gif)}" alt="{html.escape(gif)}">' if gif in files else
-            f'<a href="{_href(rel)}">{name}</a>'
+            f'<img src="{_href(gif)}" alt="{html.escape(gif)}">'
+            if gif in files
+            else f'<a href="{_href(rel)}">{name}</a>'
         )
         return (
             f'<figure><video controls loop muted autoplay playsinline preload="auto">'
@@ -147,9 +149,9 @@ def file_html(out: Path, rel: str, files: Sequence[str]) -> str:
     if suffix == ".csv" and path.is_file():
         if not _small_table(path):
             return ""  # a run's time series: listed and linked, not inlined
-        return f'<figure>{csv_to_html(path)}{caption}</figure>'
+        return f"<figure>{csv_to_html(path)}{caption}</figure>"
     if suffix == ".md" and path.is_file() and path.stat().st_size <= MARKDOWN_INLINE_MAX:
-        return f'<figure>{render_markdown(path.read_text(encoding="utf-8"))}{caption}</figure>'
+        return f"<figure>{render_markdown(path.read_text(encoding='utf-8'))}{caption}</figure>"
     return ""
 
 
@@ -209,12 +211,15 @@ def build_index_html(
         parts.append(f"<p>{esc(description)}</p>")
     parts.append("</header><main>")
     # Status of the steps
-    parts.append('<section id="status"><h2>Steps</h2><table><thead><tr><th>step</th>'
-                 "<th>what</th><th>status</th><th>seconds</th></tr></thead><tbody>")
+    parts.append(
+        '<section id="status"><h2>Steps</h2><table><thead><tr><th>step</th>'
+        "<th>what</th><th>status</th><th>seconds</th></tr></thead><tbody>"
+    )
     for o in outcomes:
         status = (
-            '<span class="status-ok">ok</span>' if o.ok else
-            f'<span class="status-failed">FAILED</span>: {esc(o.error)}'
+            '<span class="status-ok">ok</span>'
+            if o.ok
+            else f'<span class="status-failed">FAILED</span>: {esc(o.error)}'
         )
         parts.append(
             f"<tr><td><code>{esc(o.name)}</code></td><td>{esc(o.title)}</td><td>{status}</td>"
@@ -242,16 +247,20 @@ def build_index_html(
     parts.append('<section id="assumptions"><h2>Assumptions and their sources</h2>')
     parts.append(render_markdown(assumptions_markdown))
     parts.append("</section>")
-    parts.append('<section id="files"><h2>All files</h2><table><thead><tr><th>file</th>'
-                 "<th>size</th></tr></thead><tbody>")
+    parts.append(
+        '<section id="files"><h2>All files</h2><table><thead><tr><th>file</th>'
+        "<th>size</th></tr></thead><tbody>"
+    )
     for rel in files:
         parts.append(
             f'<tr><td><a href="{_href(rel)}">{esc(rel)}</a></td>'
             f'<td class="num">{_size(out / rel)}</td></tr>'
         )
     parts.append("</tbody></table></section></main>")
-    parts.append('<footer>Written by <code>caranx reproduce</code>. The page loads nothing from '
-                 "the network; every file it shows is in this folder.</footer>")
+    parts.append(
+        "<footer>Written by <code>caranx reproduce</code>. The page loads nothing from "
+        "the network; every file it shows is in this folder.</footer>"
+    )
     parts.append("</body></html>")
     return "\n".join(p for p in parts if p) + "\n"
 

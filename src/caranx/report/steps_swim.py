@@ -20,19 +20,34 @@ def _swim_speed(ctx: ReproduceContext) -> None:
     m = res.metrics()
     # the animations step (steps_visual) shows the last periods of this run, forces included
     ctx.data["swim_motion"] = res.window(max(0.0, duration - 4.0 / d.gait.wave.f)).to_motion()
-    files = [ctx.save_figure("figures/swim_path.png", plot_path(res)),
-             ctx.save_figure("figures/swim_speed.png", plot_speed(res))]
+    files = [
+        ctx.save_figure("figures/swim_path.png", plot_path(res)),
+        ctx.save_figure("figures/swim_speed.png", plot_speed(res)),
+    ]
     study = speed_vs_frequency(d, freqs, duration_s=duration)
-    files.append(ctx.save_figure(
-        "figures/swim_speed_vs_f.png",
-        plot_study(study.values, study.speed_mps, xlabel="tail-beat frequency f (Hz)",
-                   ylabel="forward speed (m/s)")))
-    files.append(ctx.write_text("swim/speed_vs_f.json",
-                                json.dumps(study.to_dict(), indent=2, allow_nan=False) + "\n"))
+    files.append(
+        ctx.save_figure(
+            "figures/swim_speed_vs_f.png",
+            plot_study(
+                study.values,
+                study.speed_mps,
+                xlabel="tail-beat frequency f (Hz)",
+                ylabel="forward speed (m/s)",
+            ),
+        )
+    )
+    files.append(
+        ctx.write_text(
+            "swim/speed_vs_f.json", json.dumps(study.to_dict(), indent=2, allow_nan=False) + "\n"
+        )
+    )
     files.append(ctx.write_text("swim/speed_vs_f.csv", study.to_csv()))
     files.append(ctx.write_text("swim/trajectory.csv", res.to_csv()))
-    files.append(ctx.write_text("swim/metrics.json",
-                                json.dumps(m.to_dict(), indent=2, allow_nan=False) + "\n"))
+    files.append(
+        ctx.write_text(
+            "swim/metrics.json", json.dumps(m.to_dict(), indent=2, allow_nan=False) + "\n"
+        )
+    )
     st = "-" if m.strouhal is None else f"{m.strouhal:.3f}"
     ctx.add_section(
         "Beyond the paper: the fish swims (Lighthill elongated-body model)",
@@ -60,12 +75,19 @@ def _swim_turning(ctx: ReproduceContext) -> None:
     biases = [5.0, 15.0] if ctx.quick else [2.5, 5.0, 10.0, 15.0, 20.0]
     study = turning_vs_bias(ctx.design, biases, duration_s=duration)
     files = [
-        ctx.save_figure("figures/swim_turning_vs_bias.png",
-                        plot_study(study.values, study.turning_radius_m,
-                                   xlabel="joint bias (deg, every joint; + = right)",
-                                   ylabel="turning radius (m)")),
-        ctx.write_text("swim/turning_vs_bias.json",
-                       json.dumps(study.to_dict(), indent=2, allow_nan=False) + "\n"),
+        ctx.save_figure(
+            "figures/swim_turning_vs_bias.png",
+            plot_study(
+                study.values,
+                study.turning_radius_m,
+                xlabel="joint bias (deg, every joint; + = right)",
+                ylabel="turning radius (m)",
+            ),
+        ),
+        ctx.write_text(
+            "swim/turning_vs_bias.json",
+            json.dumps(study.to_dict(), indent=2, allow_nan=False) + "\n",
+        ),
         ctx.write_text("swim/turning_vs_bias.csv", study.to_csv()),
     ]
     ctx.add_section(

@@ -109,8 +109,10 @@ def _animations(ctx: ReproduceContext) -> None:
     settings = _QUICK if ctx.quick else _FULL
     given = ctx.data.get("swim_motion")
     files: list[str] = []
-    rows = ["| animation | frames | fps | size (px) | render + encode (s) | MP4 | GIF |",
-            "|---|---|---|---|---|---|---|"]
+    rows = [
+        "| animation | frames | fps | size (px) | render + encode (s) | MP4 | GIF |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for view, animate in (("top", animate_top), ("3d", animate_3d)):
         periods, fps, size = settings[view]
         if isinstance(given, SwimMotion):
@@ -120,8 +122,11 @@ def _animations(ctx: ReproduceContext) -> None:
             motion = given.resampled(fps, start_s=start, duration_s=duration)
         else:
             motion = SwimMotion.straight(
-                fish, table, speed_m_s=PLACEHOLDER_SPEED_BL_S * fish.body_length_m,
-                duration_s=periods * table.period_s, fps=fps,
+                fish,
+                table,
+                speed_m_s=PLACEHOLDER_SPEED_BL_S * fish.body_length_m,
+                duration_s=periods * table.period_s,
+                fps=fps,
             )
         stem = f"animations/swim_{view}"
         kwargs = {"size_px": size}
@@ -129,7 +134,11 @@ def _animations(ctx: ReproduceContext) -> None:
             kwargs["shape"] = _shape(ctx)
         t0 = time.perf_counter()
         res = animate(
-            fish, motion, mp4=ctx.path(stem + ".mp4"), gif=ctx.path(stem + ".gif"), fps=fps,
+            fish,
+            motion,
+            mp4=ctx.path(stem + ".mp4"),
+            gif=ctx.path(stem + ".gif"),
+            fps=fps,
             **kwargs,
         )
         seconds = time.perf_counter() - t0
@@ -141,8 +150,9 @@ def _animations(ctx: ReproduceContext) -> None:
             f"{info['mp4_bytes'] / 1024:.0f} KB | {info['gif_bytes'] / 1024:.0f} KB |"
         )
     source = (
-        f"`{given.label}`" if isinstance(given, SwimMotion) else
-        f"the joint table played on a head moving straight at {PLACEHOLDER_SPEED_BL_S:g} body "
+        f"`{given.label}`"
+        if isinstance(given, SwimMotion)
+        else f"the joint table played on a head moving straight at {PLACEHOLDER_SPEED_BL_S:g} body "
         f"lengths per second ({PLACEHOLDER_SPEED_BL_S * fish.body_length_m:.2f} m/s, an assumed "
         "stand-in without dynamics: no recoil, no thrust balance)"
     )

@@ -183,8 +183,23 @@ def _resistive_normal(segs, k0, b, wc, omg, rho, cd):
 
 
 @njit(cache=True, fastmath=_FAST, error_model="numpy")
-def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext_force, work,
-          applied, full):
+def accel(
+    q,
+    qd,
+    qdd,
+    free,
+    tau,
+    mdiag,
+    bodies,
+    segs,
+    sc,
+    ext_body,
+    ext_loc,
+    ext_force,
+    work,
+    applied,
+    full,
+):
     """Solve the free accelerations in place in ``qdd`` (known entries kept) and write the
     generalised force needed on the known coordinates into ``applied``. With ``full`` false
     only the rows of M up to the last free coordinate are built and ``applied`` is not
@@ -246,8 +261,9 @@ def accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext
             a3 = m0 * gr + m1 * er
             a4 = m1 * gr + ie * er
             for c_ in range(r_, nc):
-                M[r_, c_] += (a1 * cols[c_, 0] + a2 * cols[c_, 1] + a3 * cols[c_, 2]
-                              + a4 * cols[c_, 3])
+                M[r_, c_] += (
+                    a1 * cols[c_, 0] + a2 * cols[c_, 1] + a3 * cols[c_, 2] + a4 * cols[c_, 3]
+                )
         # body wrench (world force at the CoM and moment)
         vx = com[b, 2] - cux
         vy = com[b, 3] - cuy
@@ -425,9 +441,37 @@ def gait_eval(t, g, cr, ci, N, q, qd, qdd):
 
 
 @njit(cache=True, fastmath=_FAST, error_model="numpy")
-def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-           ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied, mdiag, hdt,
-           full, smodel, sparams, sstate):
+def _deriv(
+    t,
+    x,
+    dx,
+    mode,
+    free,
+    g,
+    cr,
+    ci,
+    servo,
+    tau,
+    bodies,
+    segs,
+    sc,
+    ext_body,
+    ext_loc,
+    ext_force,
+    work,
+    qref,
+    qdref,
+    qddref,
+    tref,
+    qdd,
+    applied,
+    mdiag,
+    hdt,
+    full,
+    smodel,
+    sparams,
+    sstate,
+):
     """State derivative dx of x = [q, qd]. In prescribed mode the joint entries of x are
     overwritten by the gait first. Returns nothing; ``qdd``/``applied`` hold the solve.
 
@@ -497,17 +541,59 @@ def _deriv(t, x, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
                     mdiag[3 + j] = servo[j, 0] * hdt * hdt + servo[j, 1] * hdt
             else:
                 tau[3 + j] = min(max(u, dn), up)
-    accel(q, qd, qdd, free, tau, mdiag, bodies, segs, sc, ext_body, ext_loc, ext_force, work,
-          applied, full)
+    accel(
+        q,
+        qd,
+        qdd,
+        free,
+        tau,
+        mdiag,
+        bodies,
+        segs,
+        sc,
+        ext_body,
+        ext_loc,
+        ext_force,
+        work,
+        applied,
+        full,
+    )
     for i in range(n):
         dx[i] = qd[i]
         dx[n + i] = qdd[i]
 
 
 @njit(cache=True, error_model="numpy")
-def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, ci, servo,
-        bodies, segs, sc, ext_body, ext_loc, ext_force, max_abs,
-        rec_t, rec_x, rec_qdd, rec_applied, rec_tau, smodel, sparams, sstate):
+def run(
+    x,
+    step0,
+    dt,
+    nsteps,
+    rec_every,
+    skip_first,
+    mode,
+    method,
+    free,
+    g,
+    cr,
+    ci,
+    servo,
+    bodies,
+    segs,
+    sc,
+    ext_body,
+    ext_loc,
+    ext_force,
+    max_abs,
+    rec_t,
+    rec_x,
+    rec_qdd,
+    rec_applied,
+    rec_tau,
+    smodel,
+    sparams,
+    sstate,
+):
     """Advance ``x`` in place by ``nsteps`` fixed steps from global step ``step0`` (time
     ``step0 dt``); record at the global steps that are multiples of ``rec_every`` (the
     chunk's first state only when ``skip_first`` is 0). Returns the status code.
@@ -517,9 +603,20 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     (``smodel == 2``) the PID is ticked at the start of every step (its sample period is dt).
     ``sstate`` (see :func:`_deriv`) is their memory, updated in place."""
     n = x.shape[0] // 2
-    work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
-            np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
-            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros((n, 4)))
+    work = (
+        np.zeros((n, n)),
+        np.zeros(n),
+        np.zeros((n - 1, 2)),
+        np.zeros((n - 1, 2)),
+        np.zeros((n - 1, 2)),
+        np.zeros((n - 2, 4)),
+        np.zeros(n - 2),
+        np.zeros((n - 2, 6)),
+        np.zeros((n, n)),
+        np.zeros(n),
+        np.zeros(n, dtype=np.int64),
+        np.zeros((n, 4)),
+    )
     k1 = np.zeros(2 * n)
     k2 = np.zeros(2 * n)
     k3 = np.zeros(2 * n)
@@ -538,12 +635,42 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
     irec = 0
     t = step0 * dt
     for step in range(nsteps + 1):
-        if ((step0 + step) % rec_every == 0 and irec < rec_t.shape[0]
-                and not (step == 0 and skip_first != 0)):
-            _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
-                   mdiag, 0.0, True,
-                   smodel, sparams, sstate)
+        if (
+            (step0 + step) % rec_every == 0
+            and irec < rec_t.shape[0]
+            and not (step == 0 and skip_first != 0)
+        ):
+            _deriv(
+                t,
+                x,
+                k1,
+                mode,
+                free,
+                g,
+                cr,
+                ci,
+                servo,
+                tau,
+                bodies,
+                segs,
+                sc,
+                ext_body,
+                ext_loc,
+                ext_force,
+                work,
+                qref,
+                qdref,
+                qddref,
+                tref,
+                qdd,
+                applied,
+                mdiag,
+                0.0,
+                True,
+                smodel,
+                sparams,
+                sstate,
+            )
             rec_t[irec] = t
             for i in range(2 * n):
                 rec_x[irec, i] = x[i]
@@ -573,56 +700,244 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
                 if tref[0] != t:
                     gait_eval(t, g, cr, ci, n - 3, qref, qdref, qddref)
                     tref[0] = t
-                _servo_tick(sstate[:, :4], sparams[:, :14], t, x[3:n], x[n + 3 :], qref[3:],
-                            sout)
+                _servo_tick(sstate[:, :4], sparams[:, :14], t, x[3:n], x[n + 3 :], qref[3:], sout)
         if method == 0:
-            _deriv(t, x, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
-                   mdiag, dt, False,
-                   smodel, sparams, sstate)
+            _deriv(
+                t,
+                x,
+                k1,
+                mode,
+                free,
+                g,
+                cr,
+                ci,
+                servo,
+                tau,
+                bodies,
+                segs,
+                sc,
+                ext_body,
+                ext_loc,
+                ext_force,
+                work,
+                qref,
+                qdref,
+                qddref,
+                tref,
+                qdd,
+                applied,
+                mdiag,
+                dt,
+                False,
+                smodel,
+                sparams,
+                sstate,
+            )
             for i in range(n):
                 x[n + i] += dt * k1[n + i]
                 x[i] += dt * x[n + i]
         elif method == 1:
             for i in range(2 * n):
                 xs[i] = x[i]
-            _deriv(t, xs, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
-                   mdiag, 0.0, False,
-                   smodel, sparams, sstate)
+            _deriv(
+                t,
+                xs,
+                k1,
+                mode,
+                free,
+                g,
+                cr,
+                ci,
+                servo,
+                tau,
+                bodies,
+                segs,
+                sc,
+                ext_body,
+                ext_loc,
+                ext_force,
+                work,
+                qref,
+                qdref,
+                qddref,
+                tref,
+                qdd,
+                applied,
+                mdiag,
+                0.0,
+                False,
+                smodel,
+                sparams,
+                sstate,
+            )
             for i in range(2 * n):
                 xs[i] = x[i] + dt * k1[i]
-            _deriv(t + dt, xs, k2, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
-                   mdiag, 0.0, False,
-                   smodel, sparams, sstate)
+            _deriv(
+                t + dt,
+                xs,
+                k2,
+                mode,
+                free,
+                g,
+                cr,
+                ci,
+                servo,
+                tau,
+                bodies,
+                segs,
+                sc,
+                ext_body,
+                ext_loc,
+                ext_force,
+                work,
+                qref,
+                qdref,
+                qddref,
+                tref,
+                qdd,
+                applied,
+                mdiag,
+                0.0,
+                False,
+                smodel,
+                sparams,
+                sstate,
+            )
             for i in range(2 * n):
                 x[i] += 0.5 * dt * (k1[i] + k2[i])
         else:
             for i in range(2 * n):
                 xs[i] = x[i]
-            _deriv(t, xs, k1, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
-                   mdiag, 0.0, False,
-                   smodel, sparams, sstate)
+            _deriv(
+                t,
+                xs,
+                k1,
+                mode,
+                free,
+                g,
+                cr,
+                ci,
+                servo,
+                tau,
+                bodies,
+                segs,
+                sc,
+                ext_body,
+                ext_loc,
+                ext_force,
+                work,
+                qref,
+                qdref,
+                qddref,
+                tref,
+                qdd,
+                applied,
+                mdiag,
+                0.0,
+                False,
+                smodel,
+                sparams,
+                sstate,
+            )
             for i in range(2 * n):
                 xs[i] = x[i] + 0.5 * dt * k1[i]
-            _deriv(t + 0.5 * dt, xs, k2, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
-                   mdiag, 0.0, False,
-                   smodel, sparams, sstate)
+            _deriv(
+                t + 0.5 * dt,
+                xs,
+                k2,
+                mode,
+                free,
+                g,
+                cr,
+                ci,
+                servo,
+                tau,
+                bodies,
+                segs,
+                sc,
+                ext_body,
+                ext_loc,
+                ext_force,
+                work,
+                qref,
+                qdref,
+                qddref,
+                tref,
+                qdd,
+                applied,
+                mdiag,
+                0.0,
+                False,
+                smodel,
+                sparams,
+                sstate,
+            )
             for i in range(2 * n):
                 xs[i] = x[i] + 0.5 * dt * k2[i]
-            _deriv(t + 0.5 * dt, xs, k3, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
-                   mdiag, 0.0, False,
-                   smodel, sparams, sstate)
+            _deriv(
+                t + 0.5 * dt,
+                xs,
+                k3,
+                mode,
+                free,
+                g,
+                cr,
+                ci,
+                servo,
+                tau,
+                bodies,
+                segs,
+                sc,
+                ext_body,
+                ext_loc,
+                ext_force,
+                work,
+                qref,
+                qdref,
+                qddref,
+                tref,
+                qdd,
+                applied,
+                mdiag,
+                0.0,
+                False,
+                smodel,
+                sparams,
+                sstate,
+            )
             for i in range(2 * n):
                 xs[i] = x[i] + dt * k3[i]
-            _deriv(t + dt, xs, k4, mode, free, g, cr, ci, servo, tau, bodies, segs, sc,
-                   ext_body, ext_loc, ext_force, work, qref, qdref, qddref, tref, qdd, applied,
-                   mdiag, 0.0, False,
-                   smodel, sparams, sstate)
+            _deriv(
+                t + dt,
+                xs,
+                k4,
+                mode,
+                free,
+                g,
+                cr,
+                ci,
+                servo,
+                tau,
+                bodies,
+                segs,
+                sc,
+                ext_body,
+                ext_loc,
+                ext_force,
+                work,
+                qref,
+                qdref,
+                qddref,
+                tref,
+                qdd,
+                applied,
+                mdiag,
+                0.0,
+                False,
+                smodel,
+                sparams,
+                sstate,
+            )
             for i in range(2 * n):
                 x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         t = (step0 + step + 1) * dt
@@ -644,13 +959,41 @@ def run(x, step0, dt, nsteps, rec_every, skip_first, mode, method, free, g, cr, 
 
 
 @njit(cache=True, error_model="numpy")
-def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, ext_loc,
-               ext_force, smodel, sparams, sstate):
+def derivative(
+    t,
+    x,
+    mode,
+    free,
+    g,
+    cr,
+    ci,
+    servo,
+    bodies,
+    segs,
+    sc,
+    ext_body,
+    ext_loc,
+    ext_force,
+    smodel,
+    sparams,
+    sstate,
+):
     """One state derivative (for the adaptive integrator and the tests)."""
     n = x.shape[0] // 2
-    work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, 2)), np.zeros((n - 1, 2)),
-            np.zeros((n - 1, 2)), np.zeros((n - 2, 4)), np.zeros(n - 2), np.zeros((n - 2, 6)),
-            np.zeros((n, n)), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros((n, 4)))
+    work = (
+        np.zeros((n, n)),
+        np.zeros(n),
+        np.zeros((n - 1, 2)),
+        np.zeros((n - 1, 2)),
+        np.zeros((n - 1, 2)),
+        np.zeros((n - 2, 4)),
+        np.zeros(n - 2),
+        np.zeros((n - 2, 6)),
+        np.zeros((n, n)),
+        np.zeros(n),
+        np.zeros(n, dtype=np.int64),
+        np.zeros((n, 4)),
+    )
     xs = x.copy()
     dx = np.zeros(2 * n)
     out = np.zeros((4, n))
@@ -662,9 +1005,37 @@ def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, e
     tau = np.zeros(n)
     mdiag = np.zeros(n)
     tref = np.full(1, np.nan)
-    _deriv(t, xs, dx, mode, free, g, cr, ci, servo, tau, bodies, segs, sc, ext_body, ext_loc,
-           ext_force, work, qref, qdref, qddref, tref, qdd, applied, mdiag, 0.0, True, smodel,
-           sparams, sstate)
+    _deriv(
+        t,
+        xs,
+        dx,
+        mode,
+        free,
+        g,
+        cr,
+        ci,
+        servo,
+        tau,
+        bodies,
+        segs,
+        sc,
+        ext_body,
+        ext_loc,
+        ext_force,
+        work,
+        qref,
+        qdref,
+        qddref,
+        tref,
+        qdd,
+        applied,
+        mdiag,
+        0.0,
+        True,
+        smodel,
+        sparams,
+        sstate,
+    )
     out[0] = qdd
     out[1] = applied
     out[2] = tau
@@ -673,8 +1044,29 @@ def derivative(t, x, mode, free, g, cr, ci, servo, bodies, segs, sc, ext_body, e
 
 
 @njit(cache=True, parallel=True)
-def run_batch(X0, dt, nsteps, rec_every, mode, method, free, G, CR, CI, servo,
-              bodies, segs, sc, max_abs, rec_t, rec_x, status, smodel, sparams, sstate0):
+def run_batch(
+    X0,
+    dt,
+    nsteps,
+    rec_every,
+    mode,
+    method,
+    free,
+    G,
+    CR,
+    CI,
+    servo,
+    bodies,
+    segs,
+    sc,
+    max_abs,
+    rec_t,
+    rec_x,
+    status,
+    smodel,
+    sparams,
+    sstate0,
+):
     """Run one simulation per gait ``X0[i], G[i], CR[i], CI[i]`` in parallel (prange)."""
     ng = G.shape[0]
     n = X0.shape[1] // 2
@@ -688,6 +1080,33 @@ def run_batch(X0, dt, nsteps, rec_every, mode, method, free, G, CR, CI, servo,
         ra = np.zeros((nrec, n))
         rt = np.zeros((nrec, n))
         sst = sstate0.copy()
-        status[i] = run(x, 0, dt, nsteps, rec_every, 0, mode, method, free, G[i], CR[i], CI[i],
-                        servo, bodies, segs, sc, eb, el, ef, max_abs, rec_t[i], rec_x[i],
-                        rq, ra, rt, smodel, sparams, sst)
+        status[i] = run(
+            x,
+            0,
+            dt,
+            nsteps,
+            rec_every,
+            0,
+            mode,
+            method,
+            free,
+            G[i],
+            CR[i],
+            CI[i],
+            servo,
+            bodies,
+            segs,
+            sc,
+            eb,
+            el,
+            ef,
+            max_abs,
+            rec_t[i],
+            rec_x[i],
+            rq,
+            ra,
+            rt,
+            smodel,
+            sparams,
+            sst,
+        )

@@ -47,8 +47,14 @@ class FluidModel:
         """A copy with the lumped head drag switched on (or left as it is when ``on`` is False)."""
         if not on or self.head_lumped:
             return self
-        return FluidModel(self.name + "+head_drag", self.reactive, self.resistive,
-                          self.paper_links, True, self.description + " + lumped head drag")
+        return FluidModel(
+            self.name + "+head_drag",
+            self.reactive,
+            self.resistive,
+            self.paper_links,
+            True,
+            self.description + " + lumped head drag",
+        )
 
 
 DEFAULT_FLUID = "lighthill"

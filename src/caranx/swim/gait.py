@@ -97,8 +97,9 @@ def gait_shape(design: Design, source: str = "table") -> GaitShape:
     M = g.M if source == "table" else WAVE_POSTURES
     # the unbiased table (what compute_joint_table fits, without its fit-error report) and
     # its trigonometric interpolant, the same coefficients as PeriodicReference("fourier")
-    theta = fit_chain(g.wave, design.fish.link_lengths, posture_times(g.wave, M),
-                      method=g.method).theta
+    theta = fit_chain(
+        g.wave, design.fish.link_lengths, posture_times(g.wave, M), method=g.method
+    ).theta
     coef = np.fft.rfft(theta, axis=0) / M
     wts = np.full(coef.shape[0], 2.0)
     wts[0] = 1.0
@@ -170,9 +171,21 @@ class GaitRamp:
     def start(cls, shape: GaitShape, command: GaitCommand, ramp_s: float) -> GaitRamp:
         """A ramp already settled on ``command`` at t = 0, phase 0."""
         b = _bias(command, shape.n_links)
-        return cls(shape.n_links, v.positive("ramp_s", ramp_s, "s"), 0.0, command.f_hz,
-                   command.f_hz, 0.0, command.amplitude, command.amplitude, 0.0, 0.0,
-                   b.copy(), b.copy(), np.zeros(shape.n_links))
+        return cls(
+            shape.n_links,
+            v.positive("ramp_s", ramp_s, "s"),
+            0.0,
+            command.f_hz,
+            command.f_hz,
+            0.0,
+            command.amplitude,
+            command.amplitude,
+            0.0,
+            0.0,
+            b.copy(),
+            b.copy(),
+            np.zeros(shape.n_links),
+        )
 
     def values(self, t: float) -> tuple[float, float, float, np.ndarray]:
         """``(f, phase, a, b)`` at time t."""
@@ -201,8 +214,13 @@ class GaitRamp:
         """The parameter vector the kernel reads."""
         n = self.n_links
         g = np.zeros(G_HEAD + 3 * n)
-        g[G_T0], g[G_TAU], g[G_F0], g[G_F1], g[G_FD0] = (self.t0, self.ramp_s, self.f0,
-                                                         self.f1, self.fd0)
+        g[G_T0], g[G_TAU], g[G_F0], g[G_F1], g[G_FD0] = (
+            self.t0,
+            self.ramp_s,
+            self.f0,
+            self.f1,
+            self.fd0,
+        )
         g[G_A0], g[G_A1], g[G_AD0], g[G_PH0] = self.a0, self.a1, self.ad0, self.phase0
         g[G_HEAD : G_HEAD + n] = self.b0
         g[G_HEAD + n : G_HEAD + 2 * n] = self.b1

@@ -94,7 +94,8 @@ def swim_metrics(result: SwimResult, *, settle_s: float | None = None) -> SwimMe
     if n_beats < 1:
         raise v.ParameterError(
             f"the run must cover at least one tail-beat period ({T:g} s) after settle_s = "
-            f"{start:g} s; it ends at {t[-1]:g} s")
+            f"{start:g} s; it ends at {t[-1]:g} s"
+        )
     t0 = t[-1] - n_beats * T
     sel = t >= t0 - 1e-9
     q, qd = result.q[sel], result.qd[sel]
@@ -181,8 +182,9 @@ def force_series(result: SwimResult) -> ForceSeries:
     from caranx.swim.params import swim_params
 
     o = result.options
-    p = swim_params(result.design.fish, o.fluid, head_drag=o.head_drag,
-                    current_mps=o.current_mps, rho=o.rho)
+    p = swim_params(
+        result.design.fish, o.fluid, head_drag=o.head_drag, current_mps=o.current_mps, rho=o.rho
+    )
     nt = result.t.size
     nb = result.n_links + 1
     react = np.zeros((nt, nb, 2))
@@ -195,5 +197,6 @@ def force_series(result: SwimResult) -> ForceSeries:
         react[i] = bf.reactive_force @ R.T
         resist[i] = bf.resistive_force @ R.T
     tot = react.sum(axis=1) + resist.sum(axis=1)
-    return ForceSeries(result.t, react.sum(axis=1)[:, 0], resist.sum(axis=1)[:, 0], tot[:, 1],
-                       react, resist)
+    return ForceSeries(
+        result.t, react.sum(axis=1)[:, 0], resist.sum(axis=1)[:, 0], tot[:, 1], react, resist
+    )

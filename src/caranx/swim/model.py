@@ -121,8 +121,10 @@ def kinematics(p: SwimParams, q: np.ndarray, qd: np.ndarray) -> Kinematics:
         return J
 
     points_J = np.stack(
-        [jac(pts[k], k, include_own_joint=False) if k <= N else jac(pts[k], N, True)
-         for k in range(nb + 1)]
+        [
+            jac(pts[k], k, include_own_joint=False) if k <= N else jac(pts[k], N, True)
+            for k in range(nb + 1)
+        ]
     )
     # a joint point P_k (k >= 1) does not move with q_k itself; the tail tip moves with all.
     com_J = np.stack([jac(com[b], b, include_own_joint=True) for b in range(nb)])
@@ -181,9 +183,7 @@ def _relative(p: SwimParams, v: np.ndarray) -> np.ndarray:
     return v - p.scalars[[P.S_CURX, P.S_CURY]]
 
 
-def _resistive_normal(
-    p: SwimParams, b: int, wc: float, omega: float
-) -> tuple[float, float]:
+def _resistive_normal(p: SwimParams, b: int, wc: float, omega: float) -> tuple[float, float]:
     """Exact integral of ``-1/2 rho C_d h |w| w`` (and its moment) over body b's pieces."""
     rho, cd = p.scalars[P.S_RHO], p.scalars[P.S_CD]
     F = 0.0
@@ -207,9 +207,7 @@ def _resistive_normal(
     return F, T
 
 
-def body_forces(
-    p: SwimParams, kin: Kinematics, qdd: np.ndarray | None = None
-) -> BodyForces:
+def body_forces(p: SwimParams, kin: Kinematics, qdd: np.ndarray | None = None) -> BodyForces:
     """Reactive and resistive forces on every body (see :class:`BodyForces`).
 
     With ``qdd`` the added-mass force ``-m a_n n`` is included in ``reactive_*``.

@@ -43,8 +43,20 @@ __all__ = ["SwimParams", "swim_params"]
 (MASS, INERTIA, COM, SPAN, M0, M1, M2, MFORE, MAFT, XFORE, XAFT, AREA, PERIM) = range(13)
 N_BODY_COLS = 13
 
-(S_RHO, S_CD, S_CF, S_CDL, S_AREA_L, S_DAMP, S_CURX, S_CURY,
- S_REACT, S_RESIST, S_PAPER, S_HEADL) = range(12)
+(
+    S_RHO,
+    S_CD,
+    S_CF,
+    S_CDL,
+    S_AREA_L,
+    S_DAMP,
+    S_CURX,
+    S_CURY,
+    S_REACT,
+    S_RESIST,
+    S_PAPER,
+    S_HEADL,
+) = range(12)
 N_SCALARS = 12
 
 
@@ -108,10 +120,18 @@ def swim_params(
     b = np.zeros((n + 1, N_BODY_COLS))
     head = fish.head
     b[0, MASS], b[0, INERTIA], b[0, COM], b[0, SPAN] = (
-        head.mass_kg, head.inertia_kgm2, 0.0, head.com_to_joint_m)
+        head.mass_kg,
+        head.inertia_kgm2,
+        0.0,
+        head.com_to_joint_m,
+    )
     for j, link in enumerate(fish.links, start=1):
         b[j, MASS], b[j, INERTIA], b[j, COM], b[j, SPAN] = (
-            link.mass_kg, link.inertia, link.com, link.length_m)
+            link.mass_kg,
+            link.inertia,
+            link.com,
+            link.length_m,
+        )
     b[:, M0], b[:, M1], b[:, M2] = geo.m0, geo.m1, geo.m2
     b[:, MFORE], b[:, MAFT] = geo.m_fore, geo.m_aft
     b[:, XFORE], b[:, XAFT] = geo.xi_fore, geo.xi_aft

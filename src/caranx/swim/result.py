@@ -76,8 +76,9 @@ class SwimResult:
         if "points" not in self._cache:
             from caranx.body import body_points_world
 
-            self._cache["points"] = body_points_world(self.design.fish, self.q[:, :3],
-                                                      self.q[:, 3:])
+            self._cache["points"] = body_points_world(
+                self.design.fish, self.q[:, :3], self.q[:, 3:]
+            )
         return self._cache["points"]
 
     @property
@@ -94,10 +95,19 @@ class SwimResult:
 
             raise ParameterError(
                 f"window [{start_s:g}, {end:g}] s holds no sample of the run "
-                f"[{self.t[0]:g}, {self.t[-1]:g}] s")
-        return SwimResult(self.t[sel], self.q[sel], self.qd[sel], self.qdd[sel],
-                          self.joint_torque[sel], self.head_applied[sel], self.design,
-                          self.options, self.fluid_name)
+                f"[{self.t[0]:g}, {self.t[-1]:g}] s"
+            )
+        return SwimResult(
+            self.t[sel],
+            self.q[sel],
+            self.qd[sel],
+            self.qdd[sel],
+            self.joint_torque[sel],
+            self.head_applied[sel],
+            self.design,
+            self.options,
+            self.fluid_name,
+        )
 
     def to_motion(self, *, with_forces: bool = True, label: str | None = None) -> Any:
         """A :class:`caranx.viz.animate.SwimMotion` of the run, with the fluid force on each
@@ -111,10 +121,17 @@ class SwimResult:
             fs = force_series(self)
             total = (fs.link_reactive_n + fs.link_resistive_n)[:, 1:]  # links only, head frame
             c, s_ = np.cos(self.q[:, 2])[:, None], np.sin(self.q[:, 2])[:, None]
-            forces = np.stack([c * total[..., 0] - s_ * total[..., 1],
-                               s_ * total[..., 0] + c * total[..., 1]], axis=-1)
-        return SwimMotion(self.t, self.q[:, :3], self.q[:, 3:], forces,
-                          label or f"free swimming ({self.fluid_name}, {self.options.mode})")
+            forces = np.stack(
+                [c * total[..., 0] - s_ * total[..., 1], s_ * total[..., 0] + c * total[..., 1]],
+                axis=-1,
+            )
+        return SwimMotion(
+            self.t,
+            self.q[:, :3],
+            self.q[:, 3:],
+            forces,
+            label or f"free swimming ({self.fluid_name}, {self.options.mode})",
+        )
 
     def metrics(self, **kwargs: Any) -> SwimMetrics:
         """Run metrics (see :func:`caranx.swim.metrics.swim_metrics`)."""
@@ -130,11 +147,9 @@ class SwimResult:
         """Named time series: t, coordinates, rates, joint torques, joint power, tail tip."""
         cols: dict[str, np.ndarray] = {"t_s": self.t}
         units = ["m", "m", "rad"] + ["rad"] * self.n_links
-        for name, unit, i in zip(self.coordinate_names, units, range(self.q.shape[1]),
-                                 strict=True):
+        for name, unit, i in zip(self.coordinate_names, units, range(self.q.shape[1]), strict=True):
             cols[f"{name}_{unit}"] = self.q[:, i]
-        for name, unit, i in zip(self.coordinate_names, units, range(self.q.shape[1]),
-                                 strict=True):
+        for name, unit, i in zip(self.coordinate_names, units, range(self.q.shape[1]), strict=True):
             cols[f"{name}_dot_{unit}_s"] = self.qd[:, i]
         for j in range(self.n_links):
             cols[f"tau{j + 1}_nm"] = self.joint_torque[:, j]
@@ -164,12 +179,20 @@ class SwimResult:
         opts = dataclasses.asdict(self.options)
         if not isinstance(opts["fluid"], str):
             opts["fluid"] = self.fluid_name
-        meta = json.dumps({"design": design_to_dict(self.design), "options": opts,
-                           "fluid_name": self.fluid_name})
+        meta = json.dumps(
+            {"design": design_to_dict(self.design), "options": opts, "fluid_name": self.fluid_name}
+        )
         with atomic_open(path, "wb") as fh:
-            np.savez(fh, t=self.t, q=self.q, qd=self.qd, qdd=self.qdd,
-                     joint_torque=self.joint_torque, head_applied=self.head_applied,
-                     meta=np.array(meta))
+            np.savez(
+                fh,
+                t=self.t,
+                q=self.q,
+                qd=self.qd,
+                qdd=self.qdd,
+                joint_torque=self.joint_torque,
+                head_applied=self.head_applied,
+                meta=np.array(meta),
+            )
         return Path(path)
 
     @classmethod
@@ -184,7 +207,13 @@ class SwimResult:
             for k in ("current_mps", "hold"):
                 opts[k] = tuple(opts[k])
             return cls(
-                t=z["t"], q=z["q"], qd=z["qd"], qdd=z["qdd"], joint_torque=z["joint_torque"],
-                head_applied=z["head_applied"], design=design_from_dict(meta["design"]),
-                options=SwimOptions(**opts), fluid_name=meta["fluid_name"],
+                t=z["t"],
+                q=z["q"],
+                qd=z["qd"],
+                qdd=z["qdd"],
+                joint_torque=z["joint_torque"],
+                head_applied=z["head_applied"],
+                design=design_from_dict(meta["design"]),
+                options=SwimOptions(**opts),
+                fluid_name=meta["fluid_name"],
             )

@@ -156,7 +156,8 @@ class SwimOptions:
         if self.method == "adaptive" and self.mode == "actuated" and self.servo != "pd":
             raise v.ParameterError(
                 f"method 'adaptive' cannot run the {self.servo} servo (a sampled controller); "
-                "use servo='pd' or a fixed-step method")
+                "use servo='pd' or a fixed-step method"
+            )
         v.positive("servo_kp", self.servo_kp, "N m/rad")
         v.non_negative("servo_kd", self.servo_kd, "N m s/rad")
         v.positive("max_abs", self.max_abs)
@@ -200,8 +201,16 @@ class SwimState:
 def _servo_table(design: Design, opts: SwimOptions) -> np.ndarray:
     rows = []
     for s in design.fish.servos:
-        rows.append((opts.servo_kp, opts.servo_kd, s.torque_limit_nm, s.angle_min_rad,
-                     s.angle_max_rad, s.speed_limit_rad_s))
+        rows.append(
+            (
+                opts.servo_kp,
+                opts.servo_kd,
+                s.torque_limit_nm,
+                s.angle_min_rad,
+                s.angle_max_rad,
+                s.speed_limit_rad_s,
+            )
+        )
     return np.array(rows, dtype=float)
 
 
@@ -213,11 +222,11 @@ def _hobby_servo(design: Design, opts: SwimOptions) -> tuple[int, np.ndarray, np
     smodel = {"pd": 0, "hobby": 1, "pid": 2}[opts.servo] if opts.mode == "actuated" else 0
     n = design.fish.n_links
     ts = np.array([s.torque_limit_nm for s in design.fish.servos])
-    gains = pid_gains_array(opts.pid_kp, opts.pid_ki, opts.pid_kd, opts.pid_tf, -ts, ts,
-                            n_joints=n)
+    gains = pid_gains_array(opts.pid_kp, opts.pid_ki, opts.pid_kd, opts.pid_tf, -ts, ts, n_joints=n)
     params = np.ascontiguousarray(np.hstack([servo_params_array(design.fish.servos), gains]))
-    state = np.ascontiguousarray(np.hstack([servo_new_state(n), pid_new_state(n),
-                                            np.zeros((n, 1))]))
+    state = np.ascontiguousarray(
+        np.hstack([servo_new_state(n), pid_new_state(n), np.zeros((n, 1))])
+    )
     return smodel, params, state
 
 
@@ -266,8 +275,12 @@ class SwimSimulator:
         self.design = design
         self.options = opts
         self.params: SwimParams = swim_params(
-            design.fish, opts.fluid, head_drag=opts.head_drag, current_mps=opts.current_mps,
-            rho=opts.rho)
+            design.fish,
+            opts.fluid,
+            head_drag=opts.head_drag,
+            current_mps=opts.current_mps,
+            rho=opts.rho,
+        )
         self.shape: GaitShape = gait_shape(design, opts.source)
         self._command = GaitCommand(self.shape.f_hz, 1.0, tuple(self.shape.bias_rad))
         self._ramp = GaitRamp.start(self.shape, self._command, opts.ramp_s)
@@ -296,8 +309,11 @@ class SwimSimulator:
         new = GaitCommand(
             c.f_hz if f_hz is None else f_hz,
             0.0 if stop else (c.amplitude if amplitude is None else amplitude),
-            c.bias_rad if bias_rad is None else tuple(np.broadcast_to(
-                np.asarray(bias_rad, dtype=float), (self.design.fish.n_links,))),
+            c.bias_rad
+            if bias_rad is None
+            else tuple(
+                np.broadcast_to(np.asarray(bias_rad, dtype=float), (self.design.fish.n_links,))
+            ),
         )
         self._ramp.retarget(self._t, new)
         self._command = new
@@ -317,7 +333,8 @@ class SwimSimulator:
             b = v.integer(f"forces[{i}].body", body, minimum=0)
             if b > self.design.fish.n_links:
                 raise v.ParameterError(
-                    f"forces[{i}].body must be <= N = {self.design.fish.n_links}, got {b}")
+                    f"forces[{i}].body must be <= N = {self.design.fish.n_links}, got {b}"
+                )
             pt = np.asarray(v.float_tuple(f"forces[{i}].point", point, "m"))
             f = np.asarray(v.float_tuple(f"forces[{i}].force", force, "N"))
             if pt.shape != (2,) or f.shape != (2,):
@@ -327,8 +344,11 @@ class SwimSimulator:
             bodies.append(b)
             locs.append((r @ tvec, r @ nvec))
             fs.append(f)
-        self._ext = (np.array(bodies, dtype=np.int64), np.array(locs, dtype=float).reshape(-1, 2),
-                     np.array(fs, dtype=float).reshape(-1, 2))
+        self._ext = (
+            np.array(bodies, dtype=np.int64),
+            np.array(locs, dtype=float).reshape(-1, 2),
+            np.array(fs, dtype=float).reshape(-1, 2),
+        )
 
     # -- stepping ------------------------------------------------------------------------
     def advance(self, duration: float) -> SwimState:
@@ -339,7 +359,8 @@ class SwimSimulator:
         if nsteps < 1 or abs(nsteps * opts.dt - duration) > 1e-9 * max(1.0, duration):
             raise v.ParameterError(
                 f"duration must be a positive whole number of steps dt = {opts.dt:g} s, "
-                f"got {duration:g} s")
+                f"got {duration:g} s"
+            )
         every = opts.record_every
         step0 = self._step
         skip = 1 if self._chunks else 0
@@ -355,11 +376,32 @@ class SwimSimulator:
         x = self._x.copy()
         sstate = self._sstate.copy()
         status = self._K.run(
-            x, step0, opts.dt, nsteps, every, skip, 0 if opts.mode == "prescribed" else 1,
-            METHODS[opts.method], self._free, self._ramp.pack(), self.shape.cr, self.shape.ci,
-            self._servo, self.params.bodies, self.params.segments, self.params.scalars,
-            *self._ext, opts.max_abs, rec_t, rec_x, rec_qdd, rec_app, rec_tau,
-            self._smodel, self._sparams, sstate,
+            x,
+            step0,
+            opts.dt,
+            nsteps,
+            every,
+            skip,
+            0 if opts.mode == "prescribed" else 1,
+            METHODS[opts.method],
+            self._free,
+            self._ramp.pack(),
+            self.shape.cr,
+            self.shape.ci,
+            self._servo,
+            self.params.bodies,
+            self.params.segments,
+            self.params.scalars,
+            *self._ext,
+            opts.max_abs,
+            rec_t,
+            rec_x,
+            rec_qdd,
+            rec_app,
+            rec_tau,
+            self._smodel,
+            self._sparams,
+            sstate,
         )
         if status >= 0:
             t_bad = self._t + (status + 1) * opts.dt
@@ -385,8 +427,9 @@ class SwimSimulator:
         n = self._n
         x = self._x
         pts = body_points_world(self.design.fish, x[:3], x[3:n])
-        return SwimState(self._t, x[:3].copy(), x[n : n + 3].copy(), x[3:n].copy(),
-                         x[n + 3 :].copy(), pts)
+        return SwimState(
+            self._t, x[:3].copy(), x[n : n + 3].copy(), x[3:n].copy(), x[n + 3 :].copy(), pts
+        )
 
     @property
     def x(self) -> np.ndarray:
@@ -507,23 +550,52 @@ def _simulate_adaptive(design, duration, opts, x0, initial_velocity) -> SwimResu
     noe = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros((0, 2)))
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
-        dx, _ = K.derivative(t, x, mode, sim._free, g, sim.shape.cr, sim.shape.ci, sim._servo,
-                             sim.params.bodies, sim.params.segments, sim.params.scalars, *noe,
-                             0, sim._sparams, sim._sstate)
+        dx, _ = K.derivative(
+            t,
+            x,
+            mode,
+            sim._free,
+            g,
+            sim.shape.cr,
+            sim.shape.ci,
+            sim._servo,
+            sim.params.bodies,
+            sim.params.segments,
+            sim.params.scalars,
+            *noe,
+            0,
+            sim._sparams,
+            sim._sstate,
+        )
         return dx
 
     n_out = round(duration / opts.record_dt)
     t_eval = np.linspace(0.0, n_out * opts.record_dt, n_out + 1)
-    t, x = integrate_adaptive(f, sim._x, t_eval, rtol=opts.rtol, atol=opts.atol,
-                              max_abs=opts.max_abs)
+    t, x = integrate_adaptive(
+        f, sim._x, t_eval, rtol=opts.rtol, atol=opts.atol, max_abs=opts.max_abs
+    )
     n = sim._n
     qdd = np.zeros((t.size, n))
     app = np.zeros((t.size, n))
     tau = np.zeros((t.size, n))
     for i in range(t.size):
-        _dx, out = K.derivative(t[i], x[i], mode, sim._free, g, sim.shape.cr, sim.shape.ci,
-                                sim._servo, sim.params.bodies, sim.params.segments,
-                                sim.params.scalars, *noe, 0, sim._sparams, sim._sstate)
+        _dx, out = K.derivative(
+            t[i],
+            x[i],
+            mode,
+            sim._free,
+            g,
+            sim.shape.cr,
+            sim.shape.ci,
+            sim._servo,
+            sim.params.bodies,
+            sim.params.segments,
+            sim.params.scalars,
+            *noe,
+            0,
+            sim._sparams,
+            sim._sstate,
+        )
         if mode == 0:
             q, qd, _ = _gait_reference(sim, float(t[i]))
             x[i, 3:n] = q
@@ -580,8 +652,10 @@ def simulate_batch(
             raise v.ParameterError(f"designs[{i}] has a different fish; a batch shares the body")
     proto = SwimSimulator(designs[0], opts)
     shapes = [proto.shape] + [gait_shape(d, opts.source) for d in designs[1:]]
-    ramps = [GaitRamp.start(sh, GaitCommand(sh.f_hz, 1.0, tuple(sh.bias_rad)), opts.ramp_s)
-             for sh in shapes]
+    ramps = [
+        GaitRamp.start(sh, GaitCommand(sh.f_hz, 1.0, tuple(sh.bias_rad)), opts.ramp_s)
+        for sh in shapes
+    ]
     H = max(sh.cr.shape[0] for sh in shapes)
     N = fish.n_links
     n = proto._n
@@ -601,10 +675,28 @@ def simulate_batch(
     rec_t = np.zeros((len(shapes), nrec))
     rec_x = np.zeros((len(shapes), nrec, 2 * n))
     status = np.zeros(len(shapes), dtype=np.int64)
-    K.run_batch(X0, opts.dt, nsteps, every, 0 if opts.mode == "prescribed" else 1,
-                METHODS[opts.method], proto._free, G, CR, CI, proto._servo,
-                proto.params.bodies, proto.params.segments, proto.params.scalars,
-                opts.max_abs, rec_t, rec_x, status, proto._smodel, proto._sparams,
-                proto._sstate)
+    K.run_batch(
+        X0,
+        opts.dt,
+        nsteps,
+        every,
+        0 if opts.mode == "prescribed" else 1,
+        METHODS[opts.method],
+        proto._free,
+        G,
+        CR,
+        CI,
+        proto._servo,
+        proto.params.bodies,
+        proto.params.segments,
+        proto.params.scalars,
+        opts.max_abs,
+        rec_t,
+        rec_x,
+        status,
+        proto._smodel,
+        proto._sparams,
+        proto._sstate,
+    )
     head = rec_x[:, :, [0, 1, 2, n, n + 1, n + 2]]
     return BatchResult(rec_t[0], head, status)

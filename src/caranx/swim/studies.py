@@ -64,64 +64,102 @@ class Study:
     @property
     def turning_radius_m(self) -> np.ndarray:
         """Turning radius of each run (m; NaN when straight)."""
-        return np.array([np.nan if m.turning_radius_m is None else m.turning_radius_m
-                         for m in self.metrics])
+        return np.array(
+            [np.nan if m.turning_radius_m is None else m.turning_radius_m for m in self.metrics]
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values for JSON."""
-        return {"parameter": self.parameter, "unit": self.unit, "values": self.values.tolist(),
-                "metrics": [m.to_dict() for m in self.metrics]}
+        return {
+            "parameter": self.parameter,
+            "unit": self.unit,
+            "values": self.values.tolist(),
+            "metrics": [m.to_dict() for m in self.metrics],
+        }
 
     def to_csv(self) -> str:
         """One line per run: the swept value and the run's scalar metrics (empty = null)."""
-        scalars = [k for k, val in self.metrics[0].to_dict().items()
-                   if val is None or isinstance(val, (int, float))]
+        scalars = [
+            k
+            for k, val in self.metrics[0].to_dict().items()
+            if val is None or isinstance(val, (int, float))
+        ]
         lines = [",".join([f"{self.parameter}_{self.unit}", *scalars])]
         for x, m in zip(self.values, self.metrics, strict=True):
             d = m.to_dict()
-            lines.append(",".join([f"{x:.10g}", *("" if d[k] is None else f"{d[k]:.10g}"
-                                                  for k in scalars)]))
+            lines.append(
+                ",".join([f"{x:.10g}", *("" if d[k] is None else f"{d[k]:.10g}" for k in scalars)])
+            )
         return "\n".join(lines) + "\n"
 
     def to_markdown(self) -> str:
         """A table: value, speed, Strouhal number, turning radius, power."""
-        rows = [f"| {self.parameter} ({self.unit}) | speed (m/s) | speed (BL/s) | St | "
-                "turning radius (m) | mean power (W) |", "|---|---|---|---|---|---|"]
+        rows = [
+            f"| {self.parameter} ({self.unit}) | speed (m/s) | speed (BL/s) | St | "
+            "turning radius (m) | mean power (W) |",
+            "|---|---|---|---|---|---|",
+        ]
         for x, m in zip(self.values, self.metrics, strict=True):
             st = "-" if m.strouhal is None else f"{m.strouhal:.3f}"
             r = "straight" if m.turning_radius_m is None else f"{m.turning_radius_m:.3f}"
-            rows.append(f"| {x:g} | {m.speed_mps:.3f} | {m.speed_bl_per_s:.3f} | {st} | {r} | "
-                        f"{m.mean_power_w:.4f} |")
+            rows.append(
+                f"| {x:g} | {m.speed_mps:.3f} | {m.speed_bl_per_s:.3f} | {st} | {r} | "
+                f"{m.mean_power_w:.4f} |"
+            )
         return "\n".join(rows)
 
 
-def _run(designs: list[Design], duration_s: float, options: SwimOptions | None,
-         **kwargs: Any) -> tuple[SwimMetrics, ...]:
+def _run(
+    designs: list[Design], duration_s: float, options: SwimOptions | None, **kwargs: Any
+) -> tuple[SwimMetrics, ...]:
     v.positive("duration_s", duration_s, "s")
     return tuple(simulate_swim(d, duration_s, options, **kwargs).metrics() for d in designs)
 
 
-def speed_vs_frequency(design: Design, f_hz: Sequence[float], *, duration_s: float = 12.0,
-                       options: SwimOptions | None = None, **kwargs: Any) -> Study:
+def speed_vs_frequency(
+    design: Design,
+    f_hz: Sequence[float],
+    *,
+    duration_s: float = 12.0,
+    options: SwimOptions | None = None,
+    **kwargs: Any,
+) -> Study:
     """Forward speed against tail-beat frequency f (Hz)."""
     vals = np.asarray(v.float_tuple("f_hz", f_hz, "Hz"))
-    return Study("f", "Hz", vals,
-                 _run([design.with_overrides(f=float(f)) for f in vals], duration_s, options,
-                      **kwargs))
+    return Study(
+        "f",
+        "Hz",
+        vals,
+        _run([design.with_overrides(f=float(f)) for f in vals], duration_s, options, **kwargs),
+    )
 
 
-def speed_vs_c1(design: Design, c1: Sequence[float], *, duration_s: float = 12.0,
-                options: SwimOptions | None = None, **kwargs: Any) -> Study:
+def speed_vs_c1(
+    design: Design,
+    c1: Sequence[float],
+    *,
+    duration_s: float = 12.0,
+    options: SwimOptions | None = None,
+    **kwargs: Any,
+) -> Study:
     """Forward speed against the linear amplitude envelope c1 (-)."""
     vals = np.asarray(v.float_tuple("c1", c1))
-    return Study("c1", "-", vals,
-                 _run([design.with_overrides(c1=float(c)) for c in vals], duration_s, options,
-                      **kwargs))
+    return Study(
+        "c1",
+        "-",
+        vals,
+        _run([design.with_overrides(c1=float(c)) for c in vals], duration_s, options, **kwargs),
+    )
 
 
-def speed_vs_tail_length(design: Design, tail_length_m: Sequence[float], *,
-                         duration_s: float = 12.0, options: SwimOptions | None = None,
-                         **kwargs: Any) -> Study:
+def speed_vs_tail_length(
+    design: Design,
+    tail_length_m: Sequence[float],
+    *,
+    duration_s: float = 12.0,
+    options: SwimOptions | None = None,
+    **kwargs: Any,
+) -> Study:
     """Forward speed against tail length (m): the design's links scaled uniformly."""
     vals = np.asarray(v.float_tuple("tail_length_m", tail_length_m, "m"))
     base = design.fish.link_lengths
@@ -129,8 +167,14 @@ def speed_vs_tail_length(design: Design, tail_length_m: Sequence[float], *,
     return Study("tail_length_m", "m", vals, _run(designs, duration_s, options, **kwargs))
 
 
-def turning_vs_bias(design: Design, bias_deg: Sequence[float], *, duration_s: float = 12.0,
-                    options: SwimOptions | None = None, **kwargs: Any) -> Study:
+def turning_vs_bias(
+    design: Design,
+    bias_deg: Sequence[float],
+    *,
+    duration_s: float = 12.0,
+    options: SwimOptions | None = None,
+    **kwargs: Any,
+) -> Study:
     """Turning radius against a joint bias (deg, the same on every joint; + = right)."""
     vals = np.asarray(v.float_tuple("bias_deg", bias_deg, "deg"))
     n = design.fish.n_links

@@ -180,9 +180,7 @@ class SwimMotion:
         t = np.arange(n) / rate
         q = np.asarray(table.at(t, kind=kind)[0])
         psi = v.finite("heading_rad", heading_rad, "rad")
-        pose = np.column_stack(
-            [speed * t * np.cos(psi), speed * t * np.sin(psi), np.full(n, psi)]
-        )
+        pose = np.column_stack([speed * t * np.cos(psi), speed * t * np.sin(psi), np.full(n, psi)])
         label = f"joint table on a head moving straight at {speed:.3g} m/s"
         return cls(t, pose, q, None, label)
 
@@ -233,8 +231,12 @@ def rich_progress(description: str, *, transient: bool = True) -> Iterator[Progr
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
     bar = Progress(
-        "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-        TimeRemainingColumn(), console=Console(stderr=True), transient=transient,
+        "[progress.description]{task.description}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=Console(stderr=True),
+        transient=transient,
     )
     task = bar.add_task(description, total=None)
 
@@ -363,8 +365,14 @@ def render_top_frames(
         fmax = float(np.max(np.linalg.norm(motion.link_forces, axis=-1)))
         scale = force_scale_m_per_n or (0.3 * body_len / fmax if fmax > 0 else 1.0)
         quiver = ax.quiver(
-            mids[0, :, 0], mids[0, :, 1], *(scale * motion.link_forces[0]).T,
-            angles="xy", scale_units="xy", scale=1.0, color="#c0392b", width=0.004,
+            mids[0, :, 0],
+            mids[0, :, 1],
+            *(scale * motion.link_forces[0]).T,
+            angles="xy",
+            scale_units="xy",
+            scale=1.0,
+            color="#c0392b",
+            width=0.004,
             label="force on link",
         )
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
@@ -427,8 +435,9 @@ def render_3d_frames(
     ax.view_init(elev=elev, azim=azim)
     camera = view_direction(elev, azim)
     ax.computed_zorder = False  # the floor under the trail under the body, always
-    coll = Poly3DCollection(verts[0][mesh.faces], edgecolors="none", linewidths=0,
-                            antialiased=False, zorder=3)
+    coll = Poly3DCollection(
+        verts[0][mesh.faces], edgecolors="none", linewidths=0, antialiased=False, zorder=3
+    )
     ax.add_collection3d(coll, autolim=False)
     tip = body_points_world(fish, motion.head_pose, motion.q)[:, -1]  # (n, 2)
     z_floor = float(r_lo[2])
@@ -440,7 +449,9 @@ def render_3d_frames(
     c0 = np.array([motion.head_pose[0, 0], motion.head_pose[0, 1], 0.0])
     floor = Line3DCollection(
         _floor_lines(c0 + r_lo, c0 + r_hi, z_floor, spacing) or [np.zeros((2, 3))],
-        colors="0.75", linewidths=0.6, zorder=1,
+        colors="0.75",
+        linewidths=0.6,
+        zorder=1,
     )
     ax.add_collection3d(floor, autolim=False)
     (trail,) = ax.plot([], [], [], "-", color="#e07b39", lw=1.0, zorder=2)
@@ -521,8 +532,14 @@ def write_video(
         mp4_path = Path(mp4)
         with _atomic_path(mp4_path) as tmp:
             writer = imageio_ffmpeg.write_frames(
-                str(tmp), (w, h), fps=rate, codec="libx264", pix_fmt_in="rgb24",
-                pix_fmt_out="yuv420p", macro_block_size=16, quality=None,
+                str(tmp),
+                (w, h),
+                fps=rate,
+                codec="libx264",
+                pix_fmt_in="rgb24",
+                pix_fmt_out="yuv420p",
+                macro_block_size=16,
+                quality=None,
                 output_params=["-crf", "26", "-preset", "veryfast", "-movflags", "+faststart"],
                 ffmpeg_log_level="error",
             )
@@ -541,8 +558,14 @@ def write_video(
         duration_ms = max(20, round(1000.0 / rate / 10.0) * 10)
         with _atomic_path(gif_path) as tmp:
             images[0].save(
-                tmp, format="GIF", save_all=True, append_images=images[1:],
-                duration=duration_ms, loop=0, optimize=False, disposal=1,
+                tmp,
+                format="GIF",
+                save_all=True,
+                append_images=images[1:],
+                duration=duration_ms,
+                loop=0,
+                optimize=False,
+                disposal=1,
             )
     return mp4_path, gif_path
 

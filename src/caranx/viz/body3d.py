@@ -183,9 +183,7 @@ class BodyMesh:
         joint_ang = 0.5 * (seg_ang[..., :-1] + seg_ang[..., 1:])
         origins = np.concatenate([pts[..., : n + 1, :], pts[..., 1 : n + 1, :]], axis=-2)
         angles = np.concatenate([seg_ang, joint_ang], axis=-1)
-        stretch = np.concatenate(
-            [np.ones((*batch, n + 1)), 1.0 / np.cos(0.5 * qq)], axis=-1
-        )
+        stretch = np.concatenate([np.ones((*batch, n + 1)), 1.0 / np.cos(0.5 * qq)], axis=-1)
         return origins, angles, stretch
 
     def vertices(self, head_pose: Any = None, q: Any = None) -> np.ndarray:
@@ -266,11 +264,16 @@ class BodyMesh:
             remap[used] = np.arange(used.size)
             rgba = PART_COLORS.get(p.name, (0.6, 0.6, 0.6, 1.0))
             material = PBRMaterial(
-                name=p.name, baseColorFactor=list(rgba), metallicFactor=0.0,
-                roughnessFactor=0.6, doubleSided=False,
+                name=p.name,
+                baseColorFactor=list(rgba),
+                metallicFactor=0.0,
+                roughnessFactor=0.6,
+                doubleSided=False,
             )
             part = trimesh.Trimesh(
-                vertices=vert[used], faces=remap[faces], process=False,
+                vertices=vert[used],
+                faces=remap[faces],
+                process=False,
                 visual=trimesh.visual.TextureVisuals(material=material),
             )
             scene.add_geometry(part, node_name=p.name, geom_name=p.name)
@@ -295,9 +298,7 @@ class BodyMesh:
         p = Path(path)
         writers = {".glb": self.glb_bytes, ".stl": self.stl_bytes}
         if p.suffix.lower() not in writers:
-            raise ParameterError(
-                f"path must end in .glb or .stl, got {p.name!r}"
-            )
+            raise ParameterError(f"path must end in .glb or .stl, got {p.name!r}")
         return atomic_write_bytes(p, writers[p.suffix.lower()](head_pose, q))
 
 
@@ -305,9 +306,7 @@ def _trimesh() -> Any:
     try:
         import trimesh
     except ImportError as exc:  # pragma: no cover - trimesh is a dependency
-        raise ImportError(
-            "exporting the 3-D body needs trimesh: pip install trimesh"
-        ) from exc
+        raise ImportError("exporting the 3-D body needs trimesh: pip install trimesh") from exc
     return trimesh
 
 
@@ -410,12 +409,14 @@ def _plate(poly: np.ndarray, centre: np.ndarray, thickness: float) -> tuple[np.n
     k = np.arange(kk)
     k1 = (k + 1) % kk
     ct, cb = 2 * kk, 2 * kk + 1
-    faces = np.vstack([
-        np.stack([np.full(kk, ct), k, k1], axis=1),
-        np.stack([np.full(kk, cb), kk + k1, kk + k], axis=1),
-        np.stack([k, kk + k, kk + k1], axis=1),
-        np.stack([k, kk + k1, k1], axis=1),
-    ])
+    faces = np.vstack(
+        [
+            np.stack([np.full(kk, ct), k, k1], axis=1),
+            np.stack([np.full(kk, cb), kk + k1, kk + k], axis=1),
+            np.stack([k, kk + k, kk + k1], axis=1),
+            np.stack([k, kk + k1, k1], axis=1),
+        ]
+    )
     return verts, faces
 
 
@@ -451,12 +452,14 @@ def _pectoral(
     h_here = float(prof.segments[0].depth_at(a_mid))
     sweep = span * math.tan(shape.pectoral_sweep_rad)
     # (u, v) = (backwards from the root's leading edge, outwards along the span)
-    poly = np.array([
-        [0.0, 0.0],
-        [sweep, span],
-        [sweep + 0.35 * chord, span],
-        [chord, 0.0],
-    ])
+    poly = np.array(
+        [
+            [0.0, 0.0],
+            [sweep, span],
+            [sweep + 0.35 * chord, span],
+            [chord, 0.0],
+        ]
+    )
     verts, faces = _plate(poly, poly.mean(axis=0), thickness)
     d = shape.pectoral_dihedral_rad
     u, vv, w = verts[:, 0], verts[:, 1], verts[:, 2]

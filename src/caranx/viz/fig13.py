@@ -127,9 +127,11 @@ def plot_body3d(
         ax = fig.add_subplot(projection="3d")
     vert = mesh.vertices(head_pose, q)
     coll = Poly3DCollection(
-        vert[mesh.faces], facecolors=shade_faces(mesh, vert, view=view_direction(elev, azim)),
+        vert[mesh.faces],
+        facecolors=shade_faces(mesh, vert, view=view_direction(elev, azim)),
         edgecolors="none",
-        linewidths=0, antialiased=False,
+        linewidths=0,
+        antialiased=False,
     )
     ax.add_collection3d(coll)
     set_body_view(ax, vert.min(axis=0), vert.max(axis=0))
@@ -226,8 +228,7 @@ def plot_fig13(
     # Each pose is drawn in its own 3-D scene (same box, same view), then all are cropped to
     # the union of what they drew and tiled: mplot3d axes cannot be packed tightly.
     images = [
-        render_body_rgb(mesh, poses[i], q[i], lo, hi, elev=elev, azim=azim)
-        for i in range(n_poses)
+        render_body_rgb(mesh, poses[i], q[i], lo, hi, elev=elev, azim=azim) for i in range(n_poses)
     ]
     crops = crop_to_ink(images)
     r1, c1 = crops[0].shape[:2]
@@ -235,8 +236,14 @@ def plot_fig13(
     nrow = -(-n_poses // ncol)
     aspect = r1 / c1
     fig = plt.figure(figsize=(3.4 * ncol, 3.4 * aspect * nrow + 0.6))
-    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=1 - 0.5 / fig.get_figheight(),
-                        wspace=0.02, hspace=0.15)
+    fig.subplots_adjust(
+        left=0.01,
+        right=0.99,
+        bottom=0.01,
+        top=1 - 0.5 / fig.get_figheight(),
+        wspace=0.02,
+        hspace=0.15,
+    )
     for i in range(n_poses):
         ax = fig.add_subplot(nrow, ncol, i + 1)
         ax.imshow(crops[i], interpolation="antialiased")
@@ -244,8 +251,7 @@ def plot_fig13(
         ax.set_title(f"t = {t[i]:.3f} s  ({i}/{n_poses} T)", fontsize=9)
     how = "head fixed" if head_pose is None else "swimming"
     fig.suptitle(
-        f"Fig 13: visual simulation, {how}, f = {1.0 / period:.3g} Hz, "
-        f"N = {fish.n_links} links",
+        f"Fig 13: visual simulation, {how}, f = {1.0 / period:.3g} Hz, N = {fish.n_links} links",
         fontsize=10,
     )
     return fig

@@ -68,8 +68,9 @@ def plot_forces(forces: Any, *, ax: Any = None) -> Any:
     return fig
 
 
-def plot_study(x: Any, y: Any, *, xlabel: str, ylabel: str, ax: Any = None,
-               label: str | None = None) -> Any:
+def plot_study(
+    x: Any, y: Any, *, xlabel: str, ylabel: str, ax: Any = None, label: str | None = None
+) -> Any:
     """One study curve (e.g. speed against f)."""
     fig, ax = _axes(ax)
     ax.plot(x, y, "o-", label=label)
