@@ -22,12 +22,12 @@ def _run(ctx: ReproduceContext, commands: str, duration: float):  # type: ignore
 
 def _sequence(ctx: ReproduceContext, name: str, title: str, commands: str, duration: float,
               t0: float, what: str) -> None:
-    from caranx.viz.pool_plots import snapshot_sequence
+    from caranx.viz.pool_plots import snapshot_panels
 
     res = _run(ctx, commands, duration)
-    times = np.linspace(t0, duration, 7)
+    times = np.linspace(t0, duration, 8)
     csv = ctx.write_text(f"pool/{name}.csv", res.to_csv())
-    png = ctx.save_figure(f"pool/{name}.png", snapshot_sequence(res, times, window_m=1.6))
+    png = ctx.save_figure(f"pool/{name}.png", snapshot_panels(res, times))
     k0, k1 = (int(np.searchsorted(res.t, x)) for x in (t0, duration))
     seg = res.pose[k0 : k1 + 1]
     dist = float(np.sum(np.linalg.norm(np.diff(seg[:, :2], axis=0), axis=1)))
@@ -38,7 +38,7 @@ def _sequence(ctx: ReproduceContext, name: str, title: str, commands: str, durat
         f"""
 {what} The fish is the free swimmer (prescribed joints, Lighthill water) started at rest in
 the default pool (3.05 x 1.83 m, `caranx pool`), driven by the remote-control commands
-`{commands.strip().replace(chr(10), '; ')}`. Seven snapshots from {t0:g} s to {duration:g} s:
+`{commands.strip().replace(chr(10), '; ')}`. Eight overhead snapshots from {t0:g} s to {duration:g} s:
 the head's centre of mass swam {dist:.2f} m ({dist / span:.3f} m/s) and turned by
 {math.degrees(dpsi):.0f} deg; {res.collisions} collisions. The trajectory (with joint angles
 and IR readings) is `{csv}`.

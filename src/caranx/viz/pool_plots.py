@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["draw_world", "snapshot_sequence", "top_view", "tracking_error_plot"]
+__all__ = ["draw_world", "snapshot_panels", "snapshot_sequence", "top_view", "tracking_error_plot"]
 
 
 def _axes(ax: Any, figsize: tuple[float, float]) -> tuple[Any, Any]:
@@ -125,6 +125,44 @@ def snapshot_sequence(result: Any, times: Any, ax: Any = None, *,
         c = 0.5 * (allp.min(axis=0) + allp.max(axis=0))
         ax.set_xlim(c[0] - window_m / 2, c[0] + window_m / 2)
         ax.set_ylim(c[1] - window_m / 2, c[1] + window_m / 2)
+    return fig
+
+
+def snapshot_panels(result: Any, times: Any, *, ncols: int = 4, pad_m: float = 0.12) -> Any:
+    """Paper Figs 15 and 16 as the paper shows them: one overhead snapshot per time, side by
+    side, each with the pool, the obstacles, the head's path so far and the fish's outline.
+    All panels share one window around the whole sequence. Returns the figure."""
+    from matplotlib.figure import Figure
+
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    ks = np.clip(np.searchsorted(result.t, times), 0, len(result.t) - 1)
+    outlines = [_fish_outline(result, int(k)) for k in ks]
+    pts = np.concatenate([*outlines, result.pose[ks[0] : ks[-1] + 1, :2]])
+    lo, hi = pts.min(axis=0) - pad_m, pts.max(axis=0) + pad_m
+    side = max(hi - lo)
+    centre = 0.5 * (lo + hi)
+    lo, hi = centre - side / 2, centre + side / 2
+    n = len(ks)
+    ncols = max(1, min(ncols, n))
+    nrows = -(-n // ncols)
+    fig = Figure(figsize=(2.4 * ncols, 2.5 * nrows), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    for i, ax in enumerate(axes.flat):
+        if i >= n:
+            ax.set_axis_off()
+            continue
+        k = int(ks[i])
+        draw_world(result.world, ax)
+        path = result.pose[ks[0] : k + 1, :2]
+        ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=0.8, alpha=0.7)
+        ol = outlines[i]
+        ax.fill(ol[:, 0], ol[:, 1], color=(0.1, 0.3, 0.7, 0.85), lw=0.5, ec="k")
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_title(f"{i + 1}: t = {result.t[k]:.2f} s", fontsize=8)
+        ax.tick_params(labelsize=6)
+        ax.set_xlabel("x (m)", fontsize=7)
+        ax.set_ylabel("y (m)" if i % ncols == 0 else "", fontsize=7)
     return fig
 
 
