@@ -38,8 +38,8 @@ def _sequence(ctx: ReproduceContext, name: str, title: str, commands: str, durat
         f"""
 {what} The fish is the free swimmer (prescribed joints, Lighthill water) started at rest in
 the default pool (3.05 x 1.83 m, `caranx pool`), driven by the remote-control commands
-`{commands.strip().replace(chr(10), '; ')}`. Eight overhead snapshots from {t0:g} s to {duration:g} s:
-the head's centre of mass swam {dist:.2f} m ({dist / span:.3f} m/s) and turned by
+`{commands.strip().replace(chr(10), '; ')}`. Eight overhead snapshots from {t0:g} s to
+{duration:g} s: the head's centre of mass swam {dist:.2f} m ({dist / span:.3f} m/s) and turned by
 {math.degrees(dpsi):.0f} deg; {res.collisions} collisions. The trajectory (with joint angles
 and IR readings) is `{csv}`.
 """,
