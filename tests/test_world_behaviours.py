@@ -141,7 +141,7 @@ def test_autonomous_switches_when_the_turning_side_gets_close():
 
 
 def test_autonomous_turns_at_least_min_turn_by_the_imu():
-    a = Autonomous(AutonomousParams(clear_time_s=0.0, min_turn_rad=1.0))
+    a = Autonomous(AutonomousParams(clear_time_s=0.0, min_turn_rad=1.0, release_s=0.0))
     a.reset(SUITE)
     a.step(R(0.0, right=0.3, yaw=0.2))
     assert a.step(R(0.5, yaw=0.9))[0].turn > 0  # clear, but turned only 0.7 rad
@@ -151,7 +151,7 @@ def test_autonomous_turns_at_least_min_turn_by_the_imu():
 
 def test_autonomous_turns_away_resumes_and_escapes():
     a = Autonomous(AutonomousParams(clear_time_s=0.5, corner_range_m=0.15, escape_time_s=1.0,
-                                    min_turn_rad=0.0))
+                                    min_turn_rad=0.0, release_s=0.0))
     a.reset(SUITE)
     cmd, ev = a.step(R(0.0))
     assert cmd.turn == 0.0 and ev == []
@@ -176,3 +176,23 @@ def test_interlock_lets_the_fish_turn_out_of_an_obstacle_ahead():
     # turn (towards the farther side, the way out) is allowed.
     assert il.filter(R(0.0, left=0.3, right=0.2, odo=0.0), -1.0)[0] == 0.0
     assert il.filter(R(0.1, left=0.3, right=0.2, odo=0.02), 1.0)[0] == 1.0
+
+
+def test_autonomous_releases_the_bend_gradually_after_a_turn():
+    # A turn's bend is let go linearly over release_s (not at once: unbending a fully bent
+    # tail kicks the tail out and the fish forward); a new sighting cuts the release short.
+    a = Autonomous(AutonomousParams(clear_time_s=0.0, min_turn_rad=0.0, release_s=1.0))
+    a.reset(SUITE)
+    assert a.step(R(0.0, right=0.3))[0].turn == 1.0  # something on the right: full left
+    cmd, ev = a.step(R(0.2))
+    assert [e.kind for e in ev] == ["turn_end"] and cmd.turn == pytest.approx(1.0)
+    assert a.step(R(0.45))[0].turn == pytest.approx(0.75)
+    assert a.step(R(0.7))[0].turn == pytest.approx(0.5)
+    assert a.step(R(1.2))[0].turn == 0.0 and a.step(R(1.3))[0].turn == 0.0
+    a.step(R(2.0, left=0.3))  # a right turn
+    a.step(R(2.2))  # ends; releasing from -1
+    assert a.step(R(2.6))[0].turn == pytest.approx(-0.6)
+    cmd, ev = a.step(R(2.7, right=0.35))  # seen again mid-release: a fresh turn, full strength
+    assert [e.kind for e in ev] == ["turn_start"] and cmd.turn == 1.0
+    with pytest.raises(ParameterError, match="release_s"):
+        AutonomousParams(release_s=-1.0)

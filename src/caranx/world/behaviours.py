@@ -9,7 +9,7 @@ yaw and its odometry estimate; never the world.
   away from it with a biased gait (away from the side that reads nearer; the direction is kept
   until everything reads clear for ``clear_time_s``), then resume; when both sides read close,
   or a turn has gone on for ``stuck_time_s``, escape the corner with a hard, slow turn held for
-  ``escape_time_s``.
+  ``escape_time_s``. A turn's bend is released gradually (``release_s``), not at once.
 * :class:`RemoteControl` — commands from a :class:`CommandTimeline` (a file) or a
   :class:`LiveCommands` stream (pushed from code): ``forward``, ``left``, ``right``, ``stop``,
   ``faster``, ``slower``, ``pectoral <deg>``, ``heading <deg>`` (turn to this direction and
@@ -273,7 +273,10 @@ class AutonomousParams:
     side nearer than ``switch_range_m`` (and nearer than the other side) reverses the turn, at
     most once per ``switch_hold_s`` (0 m: never). Both sides nearer than ``corner_range_m``, or
     a turn longer than ``stuck_time_s``, start an escape: a full turn at ``escape_speed`` for
-    ``escape_time_s``, away from the nearer side.
+    ``escape_time_s``, away from the nearer side. When a turn or an escape ends, the bend is let
+    go linearly over ``release_s`` instead of at once: straightening a fully bent tail within
+    the swimmer's 0.2 s ramp is a C-start-like kick that throws the fish forward (about twice
+    its cruising speed) and swings the tail out, and near a wall that grazed it.
 
     The defaults were chosen by trial in the default pool with the paper's fish (see
     docs/benchmarks.md): slow cruising (half the gait's frequency, about 0.2 m/s), full-bias
@@ -294,6 +297,7 @@ class AutonomousParams:
     switch_range_m: float = 0.0
     switch_hold_s: float = 1.0
     min_turn_rad: float = 1.0
+    release_s: float = 1.5
 
     def __post_init__(self) -> None:
         for name in ("cruise_speed", "turn_speed", "escape_speed"):
@@ -305,7 +309,8 @@ class AutonomousParams:
             v.positive("autonomous.trigger_range_m", self.trigger_range_m, "m")
         v.non_negative("autonomous.switch_range_m", self.switch_range_m, "m")
         v.in_range("autonomous.min_turn_rad", self.min_turn_rad, 0.0, math.pi, "rad")
-        for name in ("clear_time_s", "stuck_time_s", "escape_time_s", "switch_hold_s"):
+        for name in ("clear_time_s", "stuck_time_s", "escape_time_s", "switch_hold_s",
+                     "release_s"):
             v.non_negative(f"autonomous.{name}", getattr(self, name), "s")
         v.non_negative("autonomous.corner_range_m", self.corner_range_m, "m")
 
@@ -334,6 +339,8 @@ class Autonomous:
         self._switched = -math.inf
         self._strength: float | None = None
         self._yaw0 = 0.0
+        self._release: tuple[float, float] | None = None  # (start, turn) of a bend release
+        self._last_turn = 0.0
 
     def _choose(self, left: float, right: float) -> int:
         if left < right:
@@ -364,6 +371,7 @@ class Autonomous:
                 if self.mode == "cruise":
                     events.append(Event(t, "turn_end", {}))
                     self.direction = 0
+                    self._release = (t, self._last_turn)
         elif anything and ((left <= p.corner_range_m and right <= p.corner_range_m)
                            or (self.mode == "turn" and t - self._since >= p.stuck_time_s)):
             if self.direction == 0:
@@ -398,12 +406,22 @@ class Autonomous:
                 abs(float(wrap_angle(reading.yaw_rad - self._yaw0))) >= p.min_turn_rad):
             self.mode, self._since = "cruise", t
             events.append(Event(t, "turn_end", {}))
+            self._release = (t, self._last_turn)
             self._last_direction = self.direction
             self.direction = 0
             self._strength = None
 
+        if self.mode != "cruise":
+            self._release = None
         if self.mode == "cruise":
-            cmd = MotionCommand(speed=p.cruise_speed)
+            turn = 0.0
+            if self._release is not None and p.release_s > 0:
+                frac = 1.0 - (t - self._release[0]) / p.release_s
+                if frac > 0:
+                    turn = self._release[1] * frac
+                else:
+                    self._release = None
+            cmd = MotionCommand(speed=p.cruise_speed, turn=turn)
         elif self.mode == "turn":
             near = min(left, right)
             if math.isfinite(near):
@@ -414,6 +432,7 @@ class Autonomous:
             cmd = MotionCommand(speed=p.turn_speed, turn=self.direction * self._strength)
         else:
             cmd = MotionCommand(speed=p.escape_speed, turn=float(self.direction))
+        self._last_turn = cmd.turn
         return cmd, events
 
 
