@@ -180,7 +180,7 @@ def test_interlock_lets_the_fish_turn_out_of_an_obstacle_ahead():
 
 def test_autonomous_releases_the_bend_gradually_after_a_turn():
     # A turn's bend is let go linearly over release_s (not at once: unbending a fully bent
-    # tail kicks the tail out and the fish forward); a new sighting cuts the release short.
+    # tail at once throws the fish forward); a new sighting cuts the release short.
     a = Autonomous(AutonomousParams(clear_time_s=0.0, min_turn_rad=0.0, release_s=1.0))
     a.reset(SUITE)
     assert a.step(R(0.0, right=0.3))[0].turn == 1.0  # something on the right: full left

@@ -275,8 +275,8 @@ class AutonomousParams:
     a turn longer than ``stuck_time_s``, start an escape: a full turn at ``escape_speed`` for
     ``escape_time_s``, away from the nearer side. When a turn or an escape ends, the bend is let
     go linearly over ``release_s`` instead of at once: straightening a fully bent tail within
-    the swimmer's 0.2 s ramp is a C-start-like kick that throws the fish forward (about twice
-    its cruising speed) and swings the tail out, and near a wall that grazed it.
+    the swimmer's 0.2 s ramp throws the fish forward (up to about twice its cruising speed),
+    and a tail straightened at once next to a wall grazed it (docs/benchmarks.md, the pool).
 
     The defaults were chosen by trial in the default pool with the paper's fish (see
     docs/benchmarks.md): slow cruising (half the gait's frequency, about 0.2 m/s), full-bias
