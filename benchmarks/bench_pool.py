@@ -33,20 +33,33 @@ def seeds(n: int) -> None:
     rows = []
     for seed in range(n):
         r = simulate_pool(design, world, Autonomous(), duration_s=120.0, seed=seed)
-        where = [(round(e.t, 2), e.details["surface"], e.details["part"])
-                 for e in r.events if e.kind == "collision"]
-        legs = [float(np.linalg.norm(np.diff(r.pose[(r.t >= t0) & (r.t <= t0 + 20.0), :2],
-                                             axis=0), axis=1).sum())
-                for t0 in np.arange(0.0, 100.0 + 1e-9, 20.0)]
-        rows.append((seed, r.collisions, r.distance_m, r.detections, min(legs),
-                     float(r.clearance_m.min())))
-        print(f"autonomous 120 s, seed {seed}: collisions {r.collisions} {where}, distance "
-              f"{r.distance_m:.2f} m, detections {r.detections}, least distance in a 20 s "
-              f"window {min(legs):.2f} m, smallest clearance {r.clearance_m.min():.3f} m",
-              flush=True)
+        where = [
+            (round(e.t, 2), e.details["surface"], e.details["part"])
+            for e in r.events
+            if e.kind == "collision"
+        ]
+        legs = [
+            float(
+                np.linalg.norm(
+                    np.diff(r.pose[(r.t >= t0) & (r.t <= t0 + 20.0), :2], axis=0), axis=1
+                ).sum()
+            )
+            for t0 in np.arange(0.0, 100.0 + 1e-9, 20.0)
+        ]
+        rows.append(
+            (seed, r.collisions, r.distance_m, r.detections, min(legs), float(r.clearance_m.min()))
+        )
+        print(
+            f"autonomous 120 s, seed {seed}: collisions {r.collisions} {where}, distance "
+            f"{r.distance_m:.2f} m, detections {r.detections}, least distance in a 20 s "
+            f"window {min(legs):.2f} m, smallest clearance {r.clearance_m.min():.3f} m",
+            flush=True,
+        )
     print()
-    print("| seed | collisions | distance (m) | detections | least m per 20 s "
-          "| smallest clearance (m) |")
+    print(
+        "| seed | collisions | distance (m) | detections | least m per 20 s "
+        "| smallest clearance (m) |"
+    )
     print("|---|---|---|---|---|---|")
     for seed, c, d, det, leg, clr in rows:
         print(f"| {seed} | {c} | {d:.2f} | {det} | {leg:.2f} | {clr:.3f} |")
@@ -66,19 +79,26 @@ def main() -> None:
         simulate_pool(design, world, Autonomous(), duration_s=60.0, seed=seed)
         times.append(time.perf_counter() - t0)
     print(f"python {platform.python_version()} on {platform.machine()}")
-    print(f"one simulated minute: best {min(times):.2f} s, median {statistics.median(times):.2f} s"
-          f" of {len(times)}")
+    print(
+        f"one simulated minute: best {min(times):.2f} s, median {statistics.median(times):.2f} s"
+        f" of {len(times)}"
+    )
     auto = simulate_pool(design, world, Autonomous(), duration_s=120.0, seed=0)
-    print(f"autonomous 120 s, seed 0: collisions {auto.collisions}, distance "
-          f"{auto.distance_m:.2f} m, detections {auto.detections}, smallest clearance "
-          f"{auto.clearance_m.min():.3f} m")
+    print(
+        f"autonomous 120 s, seed 0: collisions {auto.collisions}, distance "
+        f"{auto.distance_m:.2f} m, detections {auto.detections}, smallest clearance "
+        f"{auto.clearance_m.min():.3f} m"
+    )
     demo = resources.files("caranx.world").joinpath("data", "remote_demo.txt")
     for duration in (20.0, 120.0):
-        remote = simulate_pool(design, world, RemoteControl(load_commands(str(demo))),
-                               duration_s=duration, seed=0)
-        print(f"remote demo {duration:g} s, seed 0: collisions {remote.collisions}, distance "
-              f"{remote.distance_m:.2f} m, detections {remote.detections}, held turns "
-              f"{remote.count('turn_held')}, released {remote.count('turn_released')}")
+        remote = simulate_pool(
+            design, world, RemoteControl(load_commands(str(demo))), duration_s=duration, seed=0
+        )
+        print(
+            f"remote demo {duration:g} s, seed 0: collisions {remote.collisions}, distance "
+            f"{remote.distance_m:.2f} m, detections {remote.detections}, held turns "
+            f"{remote.count('turn_held')}, released {remote.count('turn_released')}"
+        )
 
 
 if __name__ == "__main__":

@@ -12,8 +12,9 @@ from caranx.world.pool import default_world
 
 def test_autonomous_json_and_files(run_cli, tmp_path):
     out = tmp_path / "run"
-    code, text, err = run_cli("pool", "--duration", "8", "--seed", "2", "--out", str(out),
-                              "--format", "json")
+    code, text, err = run_cli(
+        "pool", "--duration", "8", "--seed", "2", "--out", str(out), "--format", "json"
+    )
     assert code == 0 and err == ""
     d = json.loads(text)
     assert d["mode"] == "autonomous" and d["seed"] == 2 and d["duration_s"] == 8.0
@@ -22,30 +23,57 @@ def test_autonomous_json_and_files(run_cli, tmp_path):
     assert d["collisions"] == sum(e["kind"] == "collision" for e in d["events"])
     assert d["detections"] == sum(e["kind"] == "detection" for e in d["events"])
     assert all({"t", "kind"} <= set(e) for e in d["events"])
-    for name in ("trajectory.csv", "events.json", "summary.json", "camera.csv", "result.npz",
-                 "top_view.png", "snapshots_forward.png"):
+    for name in (
+        "trajectory.csv",
+        "events.json",
+        "summary.json",
+        "camera.csv",
+        "result.npz",
+        "top_view.png",
+        "snapshots_forward.png",
+    ):
         assert (out / name).is_file(), name
     assert json.loads((out / "summary.json").read_text())["distance_m"] == d["distance_m"]
     # The camera CSV reads back, and compared with the run it differs by tracker noise only.
     w = default_world()
     tr = read_tracking_csv(out / "camera.csv", w.camera, pool_width_m=w.pool.width_m)
     traj = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
-    err_m = np.hypot(tr.positions_m()[:, 0] - np.interp(tr.t, traj["t_s"], traj["x_m"]),
-                     tr.positions_m()[:, 1] - np.interp(tr.t, traj["t_s"], traj["y_m"]))
+    err_m = np.hypot(
+        tr.positions_m()[:, 0] - np.interp(tr.t, traj["t_s"], traj["x_m"]),
+        tr.positions_m()[:, 1] - np.interp(tr.t, traj["t_s"], traj["y_m"]),
+    )
     assert err_m.max() < 6 * w.camera.noise_px / w.camera.px_per_m
 
 
 def test_track_comparison_in_json(run_cli, tmp_path):
     out = tmp_path / "a"
     assert run_cli("pool", "--duration", "3", "--out", str(out))[0] == 0
-    code, text, _ = run_cli("pool", "--duration", "3", "--track", str(out / "camera.csv"),
-                            "--format", "json", "--out", str(tmp_path / "b"))
+    code, text, _ = run_cli(
+        "pool",
+        "--duration",
+        "3",
+        "--track",
+        str(out / "camera.csv"),
+        "--format",
+        "json",
+        "--out",
+        str(tmp_path / "b"),
+    )
     tr = json.loads(text)["tracking"]
     assert code == 0 and tr["frames"] == 76 and 0 < tr["rms_error_m"] < 0.01
     assert (tmp_path / "b" / "tracking_error.png").is_file()
     # Shifted by 1 s the tracked run no longer matches: the error grows to the distance swum.
-    code, text, _ = run_cli("pool", "--duration", "3", "--track", str(out / "camera.csv"),
-                            "--track-offset", "1.0", "--format", "json")
+    code, text, _ = run_cli(
+        "pool",
+        "--duration",
+        "3",
+        "--track",
+        str(out / "camera.csv"),
+        "--track-offset",
+        "1.0",
+        "--format",
+        "json",
+    )
     shifted = json.loads(text)["tracking"]
     assert code == 0 and shifted["frames"] == 51 and shifted["rms_error_m"] > 0.05
 
@@ -53,8 +81,9 @@ def test_track_comparison_in_json(run_cli, tmp_path):
 def test_remote_mode_with_a_command_file(run_cli, tmp_path):
     cmds = tmp_path / "cmds.txt"
     cmds.write_text("0 forward\n1 faster\n2 right\n", encoding="utf-8")
-    code, text, _ = run_cli("pool", "--mode", "remote", "--commands", str(cmds),
-                            "--duration", "3", "--format", "json")
+    code, text, _ = run_cli(
+        "pool", "--mode", "remote", "--commands", str(cmds), "--duration", "3", "--format", "json"
+    )
     assert code == 0
     d = json.loads(text)
     kinds = [(e["kind"], e.get("command")) for e in d["events"] if e["kind"] == "command"]
@@ -67,8 +96,9 @@ def test_errors_are_one_line_and_name_the_problem(run_cli, tmp_path):
     code, _, err = run_cli("pool", "--mode", "remote", "--commands", str(bad))
     assert code == 2 and "line 2: unknown command 'swim'" in err and len(err.splitlines()) == 1
     world = tmp_path / "w.toml"
-    world.write_text("[pool]\nlength_m = 3\n[start]\nx_m = 1\ny_m = 0.5\nspeed = 2\n",
-                     encoding="utf-8")
+    world.write_text(
+        "[pool]\nlength_m = 3\n[start]\nx_m = 1\ny_m = 0.5\nspeed = 2\n", encoding="utf-8"
+    )
     code, _, err = run_cli("pool", "--world", str(world))
     assert code == 2 and "unknown key start.speed" in err
     code, _, err = run_cli("pool", "--mode", "drift")

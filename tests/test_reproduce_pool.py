@@ -6,8 +6,9 @@ import numpy as np
 
 
 def test_pool_sequences(run_cli, tmp_path):
-    code, _out, err = run_cli("reproduce", "--out", str(tmp_path), "--quick", "--only",
-                              "pool-forward,pool-turn")
+    code, _out, err = run_cli(
+        "reproduce", "--out", str(tmp_path), "--quick", "--only", "pool-forward,pool-turn"
+    )
     assert code == 0, err
     for f in ("pool/forward.png", "pool/forward.csv", "pool/turn.png", "pool/turn.csv"):
         assert (tmp_path / f).stat().st_size > 0, f
@@ -34,12 +35,19 @@ def test_snapshot_panels_show_one_fish_per_time(tmp_path):
     from caranx.world.sim import simulate_pool
 
     design = get_preset("paper")
-    res = simulate_pool(design, default_world(fish=design.fish),
-                        RemoteControl(parse_commands("0 forward\n")), duration_s=2.0, seed=0)
+    res = simulate_pool(
+        design,
+        default_world(fish=design.fish),
+        RemoteControl(parse_commands("0 forward\n")),
+        duration_s=2.0,
+        seed=0,
+    )
     times = np.linspace(1.0, 2.0, 6)
     fig = snapshot_panels(res, times, ncols=4)
     used = [ax for ax in fig.axes if ax.axison]
     assert len(fig.axes) == 8 and len(used) == 6
     # every panel shares one window, and its title is the snapshot's time
     assert len({ax.get_xlim() for ax in used}) == 1
-    assert [ax.get_title() for ax in used][-1] == f"6: t = {res.t[np.searchsorted(res.t, 2.0)]:.2f} s"
+    assert [ax.get_title() for ax in used][
+        -1
+    ] == f"6: t = {res.t[np.searchsorted(res.t, 2.0)]:.2f} s"

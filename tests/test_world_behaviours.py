@@ -22,10 +22,12 @@ from caranx.world.behaviours import (
 from caranx.world.sensors import IRSensor, SensorReading, SensorSuite
 
 INF = math.inf
-SUITE = SensorSuite(ir=(
-    IRSensor(name="left", x_m=0.12, y_m=0.02, angle_rad=math.radians(12)),
-    IRSensor(name="right", x_m=0.12, y_m=-0.02, angle_rad=math.radians(-12)),
-))
+SUITE = SensorSuite(
+    ir=(
+        IRSensor(name="left", x_m=0.12, y_m=0.02, angle_rad=math.radians(12)),
+        IRSensor(name="right", x_m=0.12, y_m=-0.02, angle_rad=math.radians(-12)),
+    )
+)
 
 
 def R(t, left=INF, right=INF, yaw=0.0, odo=0.0):
@@ -35,8 +37,11 @@ def R(t, left=INF, right=INF, yaw=0.0, odo=0.0):
 def test_command_file_parses_and_errors_name_the_line():
     tl = parse_commands("# demo\n0 forward\n2.5 left   # turn\n4 heading -90\n6 faster\n")
     assert [(c.t, c.name, c.value, c.line) for c in tl.commands] == [
-        (0.0, "forward", None, 2), (2.5, "left", None, 3), (4.0, "heading", -90.0, 4),
-        (6.0, "faster", None, 5)]
+        (0.0, "forward", None, 2),
+        (2.5, "left", None, 3),
+        (4.0, "heading", -90.0, 4),
+        (6.0, "faster", None, 5),
+    ]
     with pytest.raises(ParameterError, match="line 2: unknown command 'jump'"):
         parse_commands("0 forward\n1 jump\n")
     with pytest.raises(ParameterError, match=r"line 3: command time 1 s is before .* 2 s"):
@@ -150,8 +155,15 @@ def test_autonomous_turns_at_least_min_turn_by_the_imu():
 
 
 def test_autonomous_turns_away_resumes_and_escapes():
-    a = Autonomous(AutonomousParams(clear_time_s=0.5, corner_range_m=0.15, escape_time_s=1.0,
-                                    min_turn_rad=0.0, release_s=0.0))
+    a = Autonomous(
+        AutonomousParams(
+            clear_time_s=0.5,
+            corner_range_m=0.15,
+            escape_time_s=1.0,
+            min_turn_rad=0.0,
+            release_s=0.0,
+        )
+    )
     a.reset(SUITE)
     cmd, ev = a.step(R(0.0))
     assert cmd.turn == 0.0 and ev == []

@@ -60,8 +60,9 @@ def test_tracker_noise_has_the_stated_size():
     t, pose = _run(n=2001, T=200.0)
     cam = OverheadCamera(noise_px=2.0, subpixel=100)
     run = track(t, pose, cam, np.random.default_rng(5), pool_width_m=W)
-    err = run.positions_m() - np.stack([np.interp(run.t, t, pose[:, 0]),
-                                        np.interp(run.t, t, pose[:, 1])], axis=1)
+    err = run.positions_m() - np.stack(
+        [np.interp(run.t, t, pose[:, 0]), np.interp(run.t, t, pose[:, 1])], axis=1
+    )
     assert err.std(axis=0) == pytest.approx([2.0 / cam.px_per_m] * 2, rel=0.05)
     again = track(t, pose, cam, np.random.default_rng(5), pool_width_m=W)
     assert np.array_equal(again.xy_px, run.xy_px)
@@ -86,8 +87,8 @@ def test_bad_csv_names_the_line():
     with pytest.raises(ParameterError, match="line 1: missing column 'y_px'"):
         parse_tracking_csv("frame,time_s,x_px\n0,0,1\n", cam, pool_width_m=W)
     with pytest.raises(ParameterError, match="line 4: time_s must increase"):
-        parse_tracking_csv("frame,time_s,x_px,y_px\n0,0,1,1\n1,0.04,1,1\n2,0.04,1,1\n", cam,
-                           pool_width_m=W)
+        parse_tracking_csv(
+            "frame,time_s,x_px,y_px\n0,0,1,1\n1,0.04,1,1\n2,0.04,1,1\n", cam, pool_width_m=W
+        )
     with pytest.raises(ParameterError, match="line 3: not a valid row"):
-        parse_tracking_csv("# comment\nframe,time_s,x_px,y_px\n0,zero,1,1\n", cam,
-                           pool_width_m=W)
+        parse_tracking_csv("# comment\nframe,time_s,x_px,y_px\n0,zero,1,1\n", cam, pool_width_m=W)

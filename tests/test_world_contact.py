@@ -94,8 +94,9 @@ def test_no_contact_no_force_and_episode_counting():
     assert not depth.any() and not Q.any() and not F.any()
     near = _world(1.14 + 0.1 - 0.01)
     mon = ContactMonitor(near, sk)
-    kin_v = skin_kinematics(sk, np.array([1.0, 0.9, 0.0]), np.zeros(4),
-                            np.array([0.2, 0, 0, 0, 0, 0, 0]))
+    kin_v = skin_kinematics(
+        sk, np.array([1.0, 0.9, 0.0]), np.zeros(4), np.array([0.2, 0, 0, 0, 0, 0, 0])
+    )
     _, _, depth, surf, _ = contact_forces(near, kin_v, p)
     ev = mon.update(0.5, kin_v, depth, surf)
     assert [e.kind for e in ev] == ["collision"]

@@ -45,7 +45,9 @@ def test_round_trip(tmp_path):
 
 
 def test_sensors_table_is_read(tmp_path):
-    text = BASE + """
+    text = (
+        BASE
+        + """
 [[sensors.ir]]
 name = "front"
 x_m = 0.12
@@ -54,6 +56,7 @@ angle_deg = 0.0
 beam_width_deg = 6.0
 max_range_m = 0.3
 """
+    )
     w = load_world(_write(tmp_path, text))
     (s,) = w.sensors.ir
     assert (s.name, s.max_range_m) == ("front", 0.3)
@@ -64,19 +67,30 @@ max_range_m = 0.3
     ("extra", "match"),
     [
         ("\n[pool2]\nx = 1\n", "unknown key world.pool2"),
-        ("\n[[obstacles]]\nkind = 'circle'\nx_m = 1\ny_m = 1\nradius_m = 0.1\ncolour = 1\n",
-         "unknown key obstacles\\[0\\].colour"),
+        (
+            "\n[[obstacles]]\nkind = 'circle'\nx_m = 1\ny_m = 1\nradius_m = 0.1\ncolour = 1\n",
+            "unknown key obstacles\\[0\\].colour",
+        ),
         ("\n[[obstacles]]\nkind = 'blob'\n", "obstacles\\[0\\].kind must be one of"),
         ("\n[[obstacles]]\nkind = 'circle'\nx_m = 1\ny_m = 1\n", "missing the key radius_m"),
-        ("\n[[obstacles]]\nname='a'\nkind = 'circle'\nx_m = 3.0\ny_m = 1\nradius_m = 0.1\n",
-         "obstacles\\[0\\] \\('a'\\) must lie inside"),
-        ("\n[[obstacles]]\nname='a'\nkind = 'circle'\nx_m = 1\ny_m = 1\nradius_m = 0.2\n"
-         "[[obstacles]]\nname='b'\nkind = 'box'\nx_m = 1.25\ny_m = 1\nlength_m = 0.2\n"
-         "width_m = 0.2\n", "obstacles\\[1\\] \\('b'\\) overlaps obstacles\\[0\\] \\('a'\\)"),
-        ("\n[[obstacles]]\nname='p'\nkind = 'polygon'\npoints_m = [[1, 1], [2, 1]]\n",
-         "obstacles\\[0\\] \\('p'\\).*at least 3"),
-        ("\n[[sensors.ir]]\nname='s'\nx_m=0.1\ny_m=0\nangle_deg=0\nrange_m=1\n",
-         "unknown key sensors.ir\\[0\\].range_m"),
+        (
+            "\n[[obstacles]]\nname='a'\nkind = 'circle'\nx_m = 3.0\ny_m = 1\nradius_m = 0.1\n",
+            "obstacles\\[0\\] \\('a'\\) must lie inside",
+        ),
+        (
+            "\n[[obstacles]]\nname='a'\nkind = 'circle'\nx_m = 1\ny_m = 1\nradius_m = 0.2\n"
+            "[[obstacles]]\nname='b'\nkind = 'box'\nx_m = 1.25\ny_m = 1\nlength_m = 0.2\n"
+            "width_m = 0.2\n",
+            "obstacles\\[1\\] \\('b'\\) overlaps obstacles\\[0\\] \\('a'\\)",
+        ),
+        (
+            "\n[[obstacles]]\nname='p'\nkind = 'polygon'\npoints_m = [[1, 1], [2, 1]]\n",
+            "obstacles\\[0\\] \\('p'\\).*at least 3",
+        ),
+        (
+            "\n[[sensors.ir]]\nname='s'\nx_m=0.1\ny_m=0\nangle_deg=0\nrange_m=1\n",
+            "unknown key sensors.ir\\[0\\].range_m",
+        ),
         ("\n[camera]\nfps = 30\n", "unknown key camera.fps"),
     ],
 )

@@ -79,8 +79,9 @@ def test_overlap_and_bad_polygons():
 
 
 def _sensor(**kw):
-    base = dict(name="s", x_m=0.1, y_m=0.02, angle_rad=math.radians(20.0), n_rays=1,
-                noise_std_m=0.0)
+    base = dict(
+        name="s", x_m=0.1, y_m=0.02, angle_rad=math.radians(20.0), n_rays=1, noise_std_m=0.0
+    )
     base.update(kw)
     return IRSensor(**base)
 
@@ -143,8 +144,10 @@ def test_analog_sensor_reads_within_adc_resolution():
 
 def test_sampler_holds_readings_between_updates():
     pool = Container(3.05, 1.83)
-    suite = SensorSuite(ir=(_sensor(x_m=0.0, y_m=0.0, angle_rad=0.0, update_rate_hz=10.0),),
-                        imu=ImuYaw(noise_std_rad=0.0, update_rate_hz=10.0))
+    suite = SensorSuite(
+        ir=(_sensor(x_m=0.0, y_m=0.0, angle_rad=0.0, update_rate_hz=10.0),),
+        imu=ImuYaw(noise_std_rad=0.0, update_rate_hz=10.0),
+    )
     sm = SensorSampler(suite, np.random.default_rng(0))
     r0 = sm.read(0.0, [pool], np.array([2.8, 0.9, 0.3]))
     r1 = sm.read(0.05, [pool], np.array([2.7, 0.9, 0.4]))  # not due yet: held

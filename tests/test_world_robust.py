@@ -26,8 +26,9 @@ DESIGN = get_preset("paper")
 def test_autonomous_a_minute_without_collision_for_more_seeds(seed):
     # Seed 0 over 120 s is in test_world_sim; here a minute each for the next four seeds
     # (the sensor and IMU noise differ, so the paths do).
-    res = simulate_pool(DESIGN, default_world(fish=DESIGN.fish), Autonomous(), duration_s=60.0,
-                        seed=seed)
+    res = simulate_pool(
+        DESIGN, default_world(fish=DESIGN.fish), Autonomous(), duration_s=60.0, seed=seed
+    )
     assert res.collisions == 0 and res.clearance_m.min() > 0.0
     for t0 in (0.0, 20.0, 40.0):
         k = (res.t >= t0) & (res.t <= t0 + 20.0)
@@ -46,8 +47,9 @@ def test_releasing_the_bend_slowly_tames_the_surge_after_a_turn():
         # Something seen on the right at 2.0-2.1 s starts a left turn of at least 1.5 rad.
         def step(self, reading):
             seen = 2.0 <= reading.t < 2.1
-            r = reading.__class__(reading.t, (np.inf, 0.3 if seen else np.inf),
-                                  reading.yaw_rad, reading.odometry_m)
+            r = reading.__class__(
+                reading.t, (np.inf, 0.3 if seen else np.inf), reading.yaw_rad, reading.odometry_m
+            )
             return super().step(r)
 
     surge = {}
@@ -57,21 +59,26 @@ def test_releasing_the_bend_slowly_tames_the_surge_after_a_turn():
         ends = [e.t for e in res.events if e.kind == "turn_end"]
         assert len(ends) == 1
         after = (res.t > ends[0]) & (res.t < ends[0] + 2.5)
-        surge[release] = float(np.linalg.norm(np.diff(res.pose[after, :2], axis=0),
-                                              axis=1).sum())
+        surge[release] = float(np.linalg.norm(np.diff(res.pose[after, :2], axis=0), axis=1).sum())
     assert surge[1.5] < 0.8 * surge[0.0]
 
 
 def test_the_shipped_remote_demo_shows_the_interlock_and_does_not_collide():
     demo = resources.files("caranx.world").joinpath("data", "remote_demo.txt")
-    res = simulate_pool(DESIGN, default_world(fish=DESIGN.fish),
-                        RemoteControl(load_commands(str(demo))), duration_s=20.0, seed=0)
+    res = simulate_pool(
+        DESIGN,
+        default_world(fish=DESIGN.fish),
+        RemoteControl(load_commands(str(demo))),
+        duration_s=20.0,
+        seed=0,
+    )
     held = [e for e in res.events if e.kind == "turn_held"]
     released = [e for e in res.events if e.kind == "turn_released"]
     assert held and released and released[0].t > held[0].t + 1.0
     assert held[0].details["direction"] == "left"
-    reached = [e for e in res.events if e.kind == "heading_reached"
-               and e.details["heading_deg"] == 90.0]
+    reached = [
+        e for e in res.events if e.kind == "heading_reached" and e.details["heading_deg"] == 90.0
+    ]
     assert reached and reached[0].t > released[0].t  # carried out after the release
     assert res.count("collision") == 0 and res.clearance_m.min() > 0.0
     stopped = np.flatnonzero(res.stop)
@@ -82,8 +89,9 @@ def test_a_stopped_fish_glides_without_braking():
     # Honest `stop`: no thrust and no brake, only the water's drag, so the speed decays
     # monotonically on average but the fish keeps moving for seconds.
     world = World(Pool(length_m=8.0, width_m=8.0), (), StartPose(2.0, 4.0, 0.0), name="open")
-    res = simulate_pool(DESIGN, world, RemoteControl(parse_commands("0 slower\n6 stop\n")),
-                        duration_s=16.0, seed=0)
+    res = simulate_pool(
+        DESIGN, world, RemoteControl(parse_commands("0 slower\n6 stop\n")), duration_s=16.0, seed=0
+    )
     speed = np.hypot(res.velocity[:, 0], res.velocity[:, 1])
     k6, k11 = (int(np.searchsorted(res.t, x)) for x in (7.0, 11.0))
     assert speed[-1] < speed[k6]  # slowing down...

@@ -51,8 +51,9 @@ def _interlock_world():
 
 
 def _first_sighting(world):
-    straight = simulate_pool(DESIGN, world, RemoteControl(parse_commands("0 forward\n")),
-                             duration_s=7.0, seed=0)
+    straight = simulate_pool(
+        DESIGN, world, RemoteControl(parse_commands("0 forward\n")), duration_s=7.0, seed=0
+    )
     k = np.flatnonzero(np.isfinite(straight.ranges_m[:, 0]))
     assert len(k) > 0 and not np.isfinite(straight.ranges_m[k[0], 1])  # only the left sees it
     return float(straight.t[k[0]])
@@ -81,8 +82,13 @@ def test_remote_turn_towards_an_obstacle_is_held_until_passed_then_carried_out()
     assert res.pose[k, 2] == pytest.approx(math.pi / 2, abs=math.radians(10))
     assert not [e for e in res.events if e.kind == "collision" and e.t < reached[0].t]
     # Without the interlock the same command turns at once.
-    free = simulate_pool(DESIGN, world, RemoteControl(cmds, RemoteParams(interlock=False)),
-                         duration_s=t_cmd + 0.2, seed=0)
+    free = simulate_pool(
+        DESIGN,
+        world,
+        RemoteControl(cmds, RemoteParams(interlock=False)),
+        duration_s=t_cmd + 0.2,
+        seed=0,
+    )
     assert free.turn[np.searchsorted(free.t, t_cmd)] > 0
 
 
@@ -132,8 +138,9 @@ def test_a_live_command_stream_driven_from_code():
             live.push("right", t=t)
             pushed.append(t)
 
-    res = simulate_pool(DESIGN, default_world(), RemoteControl(live), duration_s=6.0, seed=0,
-                        on_control=pilot)
+    res = simulate_pool(
+        DESIGN, default_world(), RemoteControl(live), duration_s=6.0, seed=0, on_control=pilot
+    )
     assert len(pushed) == 1
     k = int(np.searchsorted(res.t, pushed[0]))
     assert np.all(res.turn[:k] == 0) and np.all(res.turn[k:] < 0)

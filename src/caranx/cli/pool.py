@@ -23,13 +23,19 @@ def pool(
     mode: Annotated[str, typer.Option("--mode", help="autonomous or remote.")] = "autonomous",
     world: Annotated[
         Path | None,
-        typer.Option("--world", help="World TOML file (default: the paper's pool with a few "
-                     "obstacles, shipped with caranx)."),
+        typer.Option(
+            "--world",
+            help="World TOML file (default: the paper's pool with a few "
+            "obstacles, shipped with caranx).",
+        ),
     ] = None,
     commands: Annotated[
         Path | None,
-        typer.Option("--commands", help="Remote-control command file, lines '<t_s> <command> "
-                     "[deg]' (default in remote mode: the shipped demo)."),
+        typer.Option(
+            "--commands",
+            help="Remote-control command file, lines '<t_s> <command> "
+            "[deg]' (default in remote mode: the shipped demo).",
+        ),
     ] = None,
     duration: Annotated[float, typer.Option("--duration", help="Simulated time (s).")] = 120.0,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the sensor and camera noise.")] = 0,
@@ -43,8 +49,11 @@ def pool(
     ] = 0.0,
     out: Annotated[
         Path | None,
-        typer.Option("--out", help="Folder for trajectory.csv, events.json, summary.json, "
-                     "camera.csv, result.npz and the plots."),
+        typer.Option(
+            "--out",
+            help="Folder for trajectory.csv, events.json, summary.json, "
+            "camera.csv, result.npz and the plots.",
+        ),
     ] = None,
     format: Annotated[str, typer.Option("--format", help="Output: text or json.")] = "text",
 ) -> None:
@@ -82,8 +91,11 @@ def pool(
         from caranx.world.camera import compare_tracks
 
         cmp = compare_tracks(tracked, res.t, res.pose, t_offset_s=track_offset)
-        data["tracking"] = {"frames": len(cmp.t), "rms_error_m": round(cmp.rms_m, 5),
-                            "max_error_m": round(cmp.max_m, 5)}
+        data["tracking"] = {
+            "frames": len(cmp.t),
+            "rms_error_m": round(cmp.rms_m, 5),
+            "max_error_m": round(cmp.max_m, 5),
+        }
     data["files"] = []
     if out is not None:
         data["files"] = _write_outputs(res, out, data, seed, tracked, track_offset)
@@ -98,8 +110,10 @@ def pool(
     print(f"events       {counts or 'none'}")
     if "tracking" in data:
         tr = data["tracking"]
-        print(f"tracking     {tr['frames']} frames, position error rms {tr['rms_error_m']:.4f} m, "
-              f"max {tr['max_error_m']:.4f} m")
+        print(
+            f"tracking     {tr['frames']} frames, position error rms {tr['rms_error_m']:.4f} m, "
+            f"max {tr['max_error_m']:.4f} m"
+        )
     for f in data["files"]:
         print(f"wrote {f}")
 
@@ -110,15 +124,16 @@ def _demo_commands() -> Path:
     return Path(str(resources.files("caranx.world").joinpath("data", "remote_demo.txt")))
 
 
-def _write_outputs(res: Any, out: Path, data: dict[str, Any], seed: int,
-                   tracked: Any, track_offset: float) -> list[str]:
+def _write_outputs(
+    res: Any, out: Path, data: dict[str, Any], seed: int, tracked: Any, track_offset: float
+) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
     import numpy as np
 
     from caranx._io import atomic_open, atomic_write_text
-    from caranx.viz.pool_plots import snapshot_sequence, top_view, tracking_error_plot
+    from caranx.viz.pool_plots import snapshot_panels, top_view, tracking_error_plot
     from caranx.world.camera import compare_tracks, track
     from caranx.world.sequences import forward_window, turn_window
 
@@ -132,28 +147,35 @@ def _write_outputs(res: Any, out: Path, data: dict[str, Any], seed: int,
 
     res.to_csv(out / "trajectory.csv")
     files.append(str(out / "trajectory.csv"))
-    atomic_write_text(out / "events.json",
-                      json.dumps(data["events"], indent=1, allow_nan=False) + "\n")
+    atomic_write_text(
+        out / "events.json", json.dumps(data["events"], indent=1, allow_nan=False) + "\n"
+    )
     files.append(str(out / "events.json"))
     res.save(out / "result.npz")
     files.append(str(out / "result.npz"))
-    cam = track(res.t, res.pose, res.world.camera, np.random.default_rng(seed + 1),
-                pool_width_m=res.world.pool.width_m)
+    cam = track(
+        res.t,
+        res.pose,
+        res.world.camera,
+        np.random.default_rng(seed + 1),
+        pool_width_m=res.world.pool.width_m,
+    )
     cam.to_csv(out / "camera.csv")
     files.append(str(out / "camera.csv"))
     fig_out("top_view.png", top_view(res, tracked=tracked))
     fwd = forward_window(res)
     if fwd is not None:
-        fig_out("snapshots_forward.png", snapshot_sequence(res, fwd, window_m=1.4))
+        fig_out("snapshots_forward.png", snapshot_panels(res, fwd))
     trn = turn_window(res)
     if trn is not None:
-        fig_out("snapshots_turn.png", snapshot_sequence(res, trn, window_m=1.4))
+        fig_out("snapshots_turn.png", snapshot_panels(res, trn))
     if tracked is not None:
         cmp = compare_tracks(tracked, res.t, res.pose, t_offset_s=track_offset)
         fig_out("tracking_error.png", tracking_error_plot(cmp))
     files.append(str(out / "summary.json"))
-    atomic_write_text(out / "summary.json",
-                      json.dumps({**data, "files": files}, indent=2, allow_nan=False) + "\n")
+    atomic_write_text(
+        out / "summary.json", json.dumps({**data, "files": files}, indent=2, allow_nan=False) + "\n"
+    )
     return files
 
 

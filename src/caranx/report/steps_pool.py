@@ -16,12 +16,20 @@ def _run(ctx: ReproduceContext, commands: str, duration: float):  # type: ignore
     from caranx.world.sim import simulate_pool
 
     world = default_world(fish=ctx.design.fish)
-    return simulate_pool(ctx.design, world, RemoteControl(parse_commands(commands)),
-                         duration_s=duration, seed=0)
+    return simulate_pool(
+        ctx.design, world, RemoteControl(parse_commands(commands)), duration_s=duration, seed=0
+    )
 
 
-def _sequence(ctx: ReproduceContext, name: str, title: str, commands: str, duration: float,
-              t0: float, what: str) -> None:
+def _sequence(
+    ctx: ReproduceContext,
+    name: str,
+    title: str,
+    commands: str,
+    duration: float,
+    t0: float,
+    what: str,
+) -> None:
     from caranx.viz.pool_plots import snapshot_panels
 
     res = _run(ctx, commands, duration)
@@ -38,7 +46,7 @@ def _sequence(ctx: ReproduceContext, name: str, title: str, commands: str, durat
         f"""
 {what} The fish is the free swimmer (prescribed joints, Lighthill water) started at rest in
 the default pool (3.05 x 1.83 m, `caranx pool`), driven by the remote-control commands
-`{commands.strip().replace(chr(10), '; ')}`. Eight overhead snapshots from {t0:g} s to
+`{commands.strip().replace(chr(10), "; ")}`. Eight overhead snapshots from {t0:g} s to
 {duration:g} s: the head's centre of mass swam {dist:.2f} m ({dist / span:.3f} m/s) and turned by
 {math.degrees(dpsi):.0f} deg; {res.collisions} collisions. The trajectory (with joint angles
 and IR readings) is `{csv}`.
@@ -49,17 +57,31 @@ and IR readings) is `{csv}`.
 
 def _forward(ctx: ReproduceContext) -> None:
     duration = 4.0 if ctx.quick else 8.0
-    _sequence(ctx, "forward", "Forward swimming in the pool (Fig 15)", "0 forward\n", duration,
-              duration / 2, "Straight swimming at the remote control's default speed level "
-              "(half the gait's tail-beat frequency), as in the paper's Fig 15.")
+    _sequence(
+        ctx,
+        "forward",
+        "Forward swimming in the pool (Fig 15)",
+        "0 forward\n",
+        duration,
+        duration / 2,
+        "Straight swimming at the remote control's default speed level "
+        "(half the gait's tail-beat frequency), as in the paper's Fig 15.",
+    )
 
 
 def _turn(ctx: ReproduceContext) -> None:
     duration = 5.0 if ctx.quick else 8.0
     t_turn = 2.0 if ctx.quick else 3.0
-    _sequence(ctx, "turn", "A turn in the pool (Fig 16)", f"0 forward\n{t_turn:g} left\n",
-              duration, t_turn, "A left turn by joint bias (the remote 'left' command: "
-              "the whole tail bent by the pool's full-turn bias), as in the paper's Fig 16.")
+    _sequence(
+        ctx,
+        "turn",
+        "A turn in the pool (Fig 16)",
+        f"0 forward\n{t_turn:g} left\n",
+        duration,
+        t_turn,
+        "A left turn by joint bias (the remote 'left' command: "
+        "the whole tail bent by the pool's full-turn bias), as in the paper's Fig 16.",
+    )
 
 
 STEPS: list[Step] = [

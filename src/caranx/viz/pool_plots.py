@@ -58,8 +58,14 @@ def _fish_outline(result: Any, k: int) -> np.ndarray:
     return outline_world(result.design.fish, result.pose[k], result.q[k])
 
 
-def top_view(result: Any, ax: Any = None, *, rays_every_s: float = 2.0,
-             outlines_every_s: float | None = None, tracked: Any = None) -> Any:
+def top_view(
+    result: Any,
+    ax: Any = None,
+    *,
+    rays_every_s: float = 2.0,
+    outlines_every_s: float | None = None,
+    tracked: Any = None,
+) -> Any:
     """The pool, the head's path, fish outlines, the sensor rays (every ``rays_every_s``,
     drawn to the reading or to max range), the collisions, and optionally a tracked run
     (:class:`~caranx.world.camera.TrackedRun`) overlaid. Returns the figure."""
@@ -80,9 +86,14 @@ def top_view(result: Any, ax: Any = None, *, rays_every_s: float = 2.0,
                 hit = np.isfinite(r)
                 length = r if hit else s.max_range_m
                 for oo, dd in zip(o, d, strict=True):
-                    ax.plot([oo[0], oo[0] + length * dd[0]], [oo[1], oo[1] + length * dd[1]],
-                            "-", color="tab:red" if hit else "tab:orange", lw=0.4,
-                            alpha=0.9 if hit else 0.4)
+                    ax.plot(
+                        [oo[0], oo[0] + length * dd[0]],
+                        [oo[1], oo[1] + length * dd[1]],
+                        "-",
+                        color="tab:red" if hit else "tab:orange",
+                        lw=0.4,
+                        alpha=0.9 if hit else 0.4,
+                    )
     every = outlines_every_s if outlines_every_s is not None else max(rays_every_s, dt)
     step = max(1, round(every / dt))
     for k in range(0, len(result.t), step):
@@ -93,21 +104,32 @@ def top_view(result: Any, ax: Any = None, *, rays_every_s: float = 2.0,
         ax.plot(tp[:, 0], tp[:, 1], ".", color="tab:green", ms=1.5, label="tracked")
     cols = [e for e in result.events if e.kind == "collision"]
     if cols:
-        ax.plot([e.details["x_m"] for e in cols], [e.details["y_m"] for e in cols], "x",
-                color="k", ms=7, mew=2, label=f"collisions ({len(cols)})")
+        ax.plot(
+            [e.details["x_m"] for e in cols],
+            [e.details["y_m"] for e in cols],
+            "x",
+            color="k",
+            ms=7,
+            mew=2,
+            label=f"collisions ({len(cols)})",
+        )
     held = [e for e in result.events if e.kind == "turn_held"]
     for e in held:
         k = int(np.searchsorted(result.t, e.t))
         k = min(k, len(result.t) - 1)
         ax.plot(p[k, 0], p[k, 1], "s", color="tab:purple", ms=5)
-    ax.set_title(f"{result.mode}: {result.duration_s:g} s, {result.distance_m:.2f} m, "
-                 f"{result.detections} detections, {result.collisions} collisions", fontsize=9)
+    ax.set_title(
+        f"{result.mode}: {result.duration_s:g} s, {result.distance_m:.2f} m, "
+        f"{result.detections} detections, {result.collisions} collisions",
+        fontsize=9,
+    )
     ax.legend(loc="upper right", fontsize=7)
     return fig
 
 
-def snapshot_sequence(result: Any, times: Any, ax: Any = None, *,
-                      window_m: float | None = None) -> Any:
+def snapshot_sequence(
+    result: Any, times: Any, ax: Any = None, *, window_m: float | None = None
+) -> Any:
     """Fish outlines at the given times on one set of axes (paper Figs 15, 16), numbered in
     order and shaded from light (first) to dark (last). Returns the figure."""
     times = np.atleast_1d(np.asarray(times, dtype=float))
@@ -118,8 +140,14 @@ def snapshot_sequence(result: Any, times: Any, ax: Any = None, *,
     for i, (k, ol) in enumerate(zip(ks, outlines, strict=True)):
         shade = 0.25 + 0.75 * i / max(1, len(ks) - 1)
         ax.fill(ol[:, 0], ol[:, 1], color=(0.1, 0.3, 0.7, shade), lw=0.5, ec="k")
-        ax.annotate(f"{i + 1}: {result.t[k]:.1f} s", result.pose[k, :2], fontsize=6,
-                    xytext=(0, 6), textcoords="offset points", ha="center")
+        ax.annotate(
+            f"{i + 1}: {result.t[k]:.1f} s",
+            result.pose[k, :2],
+            fontsize=6,
+            xytext=(0, 6),
+            textcoords="offset points",
+            ha="center",
+        )
     if window_m is not None:
         allp = np.concatenate(outlines)
         c = 0.5 * (allp.min(axis=0) + allp.max(axis=0))
@@ -172,6 +200,7 @@ def tracking_error_plot(comparison: Any, ax: Any = None) -> Any:
     ax.plot(comparison.t, 100 * comparison.error_m, "-", lw=1)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("position error (cm)")
-    ax.set_title(f"rms {100 * comparison.rms_m:.2f} cm, max {100 * comparison.max_m:.2f} cm",
-                 fontsize=9)
+    ax.set_title(
+        f"rms {100 * comparison.rms_m:.2f} cm, max {100 * comparison.max_m:.2f} cm", fontsize=9
+    )
     return fig

@@ -199,7 +199,8 @@ class Interlock:
         for side in (1, -1):
             seen = self._last_seen.get(side)
             out[side] = seen is not None and (
-                reading.odometry_m - seen[0] < seen[1] + self.pass_margin_m)
+                reading.odometry_m - seen[0] < seen[1] + self.pass_margin_m
+            )
             if seen is not None and not out[side]:
                 del self._last_seen[side]
         if now[1] and now[-1]:
@@ -215,17 +216,28 @@ class Interlock:
             if self._holding != want:
                 left, right = _side_ranges(self.sides, reading.ranges_m)
                 r = left if want > 0 else right
-                events.append(Event(reading.t, "turn_held", {
-                    "direction": "left" if want > 0 else "right",
-                    "range_m": None if not math.isfinite(r) else round(r, 4),
-                    "reason": "obstacle sensed on that side"}))
+                events.append(
+                    Event(
+                        reading.t,
+                        "turn_held",
+                        {
+                            "direction": "left" if want > 0 else "right",
+                            "range_m": None if not math.isfinite(r) else round(r, 4),
+                            "reason": "obstacle sensed on that side",
+                        },
+                    )
+                )
             self._holding = want
             return 0.0, events
         if self._holding != 0:
             if want == self._holding:
-                events.append(Event(reading.t, "turn_released", {
-                    "direction": "left" if want > 0 else "right",
-                    "reason": "obstacle passed"}))
+                events.append(
+                    Event(
+                        reading.t,
+                        "turn_released",
+                        {"direction": "left" if want > 0 else "right", "reason": "obstacle passed"},
+                    )
+                )
             self._holding = 0
         return turn, events
 
@@ -309,8 +321,7 @@ class AutonomousParams:
             v.positive("autonomous.trigger_range_m", self.trigger_range_m, "m")
         v.non_negative("autonomous.switch_range_m", self.switch_range_m, "m")
         v.in_range("autonomous.min_turn_rad", self.min_turn_rad, 0.0, math.pi, "rad")
-        for name in ("clear_time_s", "stuck_time_s", "escape_time_s", "switch_hold_s",
-                     "release_s"):
+        for name in ("clear_time_s", "stuck_time_s", "escape_time_s", "switch_hold_s", "release_s"):
             v.non_negative(f"autonomous.{name}", getattr(self, name), "s")
         v.non_negative("autonomous.corner_range_m", self.corner_range_m, "m")
 
@@ -355,8 +366,9 @@ class Autonomous:
         t = reading.t
         events: list[Event] = []
         seen = [r <= p.trigger_range_m and math.isfinite(r) for r in reading.ranges_m]
-        left, right = _side_ranges(self.sides, [r if s else math.inf for r, s in
-                                                zip(reading.ranges_m, seen, strict=True)])
+        left, right = _side_ranges(
+            self.sides, [r if s else math.inf for r, s in zip(reading.ranges_m, seen, strict=True)]
+        )
         anything = any(seen)
         if anything:
             self._clear_since = None
@@ -372,38 +384,69 @@ class Autonomous:
                     events.append(Event(t, "turn_end", {}))
                     self.direction = 0
                     self._release = (t, self._last_turn)
-        elif anything and ((left <= p.corner_range_m and right <= p.corner_range_m)
-                           or (self.mode == "turn" and t - self._since >= p.stuck_time_s)):
+        elif anything and (
+            (left <= p.corner_range_m and right <= p.corner_range_m)
+            or (self.mode == "turn" and t - self._since >= p.stuck_time_s)
+        ):
             if self.direction == 0:
                 self.direction = self._choose(left, right)
             self.mode, self._since = "escape", t
-            events.append(Event(t, "escape_start", {
-                "direction": "left" if self.direction > 0 else "right",
-                "left_m": None if not math.isfinite(left) else round(left, 4),
-                "right_m": None if not math.isfinite(right) else round(right, 4)}))
+            events.append(
+                Event(
+                    t,
+                    "escape_start",
+                    {
+                        "direction": "left" if self.direction > 0 else "right",
+                        "left_m": None if not math.isfinite(left) else round(left, 4),
+                        "right_m": None if not math.isfinite(right) else round(right, 4),
+                    },
+                )
+            )
         elif self.mode == "cruise" and anything:
             self.direction = self._choose(left, right)
             self.mode, self._since = "turn", t
             self._yaw0 = reading.yaw_rad
-            events.append(Event(t, "turn_start", {
-                "direction": "left" if self.direction > 0 else "right",
-                "reason": "obstacle sensed",
-                "left_m": None if not math.isfinite(left) else round(left, 4),
-                "right_m": None if not math.isfinite(right) else round(right, 4)}))
-        elif self.mode == "turn" and anything and t - self._switched >= p.switch_hold_s and (
-                (right if self.direction < 0 else left) <= p.switch_range_m) and (
-                (right if self.direction < 0 else left) < (left if self.direction < 0 else right)):
+            events.append(
+                Event(
+                    t,
+                    "turn_start",
+                    {
+                        "direction": "left" if self.direction > 0 else "right",
+                        "reason": "obstacle sensed",
+                        "left_m": None if not math.isfinite(left) else round(left, 4),
+                        "right_m": None if not math.isfinite(right) else round(right, 4),
+                    },
+                )
+            )
+        elif (
+            self.mode == "turn"
+            and anything
+            and t - self._switched >= p.switch_hold_s
+            and ((right if self.direction < 0 else left) <= p.switch_range_m)
+            and ((right if self.direction < 0 else left) < (left if self.direction < 0 else right))
+        ):
             # Something near on the side the fish is turning towards: turn the other way.
             self.direction = -self.direction
             self._switched = t
-            events.append(Event(t, "turn_switch", {
-                "direction": "left" if self.direction > 0 else "right",
-                "reason": "obstacle on the turning side",
-                "left_m": None if not math.isfinite(left) else round(left, 4),
-                "right_m": None if not math.isfinite(right) else round(right, 4)}))
-        elif self.mode == "turn" and not anything and self._clear_since is not None and (
-                t - self._clear_since >= p.clear_time_s) and (
-                abs(float(wrap_angle(reading.yaw_rad - self._yaw0))) >= p.min_turn_rad):
+            events.append(
+                Event(
+                    t,
+                    "turn_switch",
+                    {
+                        "direction": "left" if self.direction > 0 else "right",
+                        "reason": "obstacle on the turning side",
+                        "left_m": None if not math.isfinite(left) else round(left, 4),
+                        "right_m": None if not math.isfinite(right) else round(right, 4),
+                    },
+                )
+            )
+        elif (
+            self.mode == "turn"
+            and not anything
+            and self._clear_since is not None
+            and (t - self._clear_since >= p.clear_time_s)
+            and (abs(float(wrap_angle(reading.yaw_rad - self._yaw0))) >= p.min_turn_rad)
+        ):
             self.mode, self._since = "cruise", t
             events.append(Event(t, "turn_end", {}))
             self._release = (t, self._last_turn)
@@ -426,7 +469,8 @@ class Autonomous:
             near = min(left, right)
             if math.isfinite(near):
                 self._strength = p.turn_min + (p.turn_strength - p.turn_min) * min(
-                    1.0, max(0.0, 1.0 - near / p.range_m))
+                    1.0, max(0.0, 1.0 - near / p.range_m)
+                )
             elif self._strength is None:
                 self._strength = p.turn_min
             cmd = MotionCommand(speed=p.turn_speed, turn=self.direction * self._strength)
@@ -465,7 +509,8 @@ class Command:
         where = f"line {self.line}: " if self.line is not None else ""
         if self.name not in COMMANDS:
             raise ParameterError(
-                f"{where}unknown command {self.name!r} (allowed: {', '.join(COMMANDS)})")
+                f"{where}unknown command {self.name!r} (allowed: {', '.join(COMMANDS)})"
+            )
         if COMMANDS[self.name] and self.value is None:
             raise ParameterError(f"{where}command {self.name!r} needs a value in degrees")
         if not COMMANDS[self.name] and self.value is not None:
@@ -486,7 +531,8 @@ class CommandTimeline:
                 where = f"line {b.line}: " if b.line is not None else ""
                 raise ParameterError(
                     f"{where}command time {b.t:g} s is before the previous command's "
-                    f"{a.t:g} s; times must not decrease")
+                    f"{a.t:g} s; times must not decrease"
+                )
         object.__setattr__(self, "commands", cmds)
 
     def source(self) -> LiveCommands:
@@ -525,8 +571,8 @@ def parse_commands(text: str, *, where: str = "commands") -> CommandTimeline:
                 value = float(parts[2])
             except ValueError:
                 raise ParameterError(
-                    f"{where}: line {lineno}: the value must be a number in deg, got "
-                    f"{parts[2]!r}") from None
+                    f"{where}: line {lineno}: the value must be a number in deg, got {parts[2]!r}"
+                ) from None
         try:
             cmds.append(Command(t, parts[1].lower(), value, lineno))
         except ParameterError as exc:
@@ -557,7 +603,8 @@ class LiveCommands:
         """Queue ``name`` (``value`` in degrees) to take effect at time ``t`` (default: now)."""
         if self._queue and t < self._queue[-1].t:
             raise ParameterError(
-                f"command time {t:g} s is before the last queued command's {self._queue[-1].t:g} s")
+                f"command time {t:g} s is before the last queued command's {self._queue[-1].t:g} s"
+            )
         self._queue.append(Command(float(t), name, value))
 
     def due(self, t: float) -> list[Command]:
@@ -587,12 +634,14 @@ class RemoteParams:
         levels = v.float_tuple("remote.speed_levels", self.speed_levels)
         if not levels or any(x <= 0 for x in levels) or list(levels) != sorted(levels):
             raise ParameterError(
-                f"remote.speed_levels must be positive and increasing, got {list(levels)}")
+                f"remote.speed_levels must be positive and increasing, got {list(levels)}"
+            )
         object.__setattr__(self, "speed_levels", levels)
         v.integer("remote.start_level", self.start_level, minimum=0)
         if self.start_level >= len(levels):
             raise ParameterError(
-                f"remote.start_level must be < {len(levels)}, got {self.start_level}")
+                f"remote.start_level must be < {len(levels)}, got {self.start_level}"
+            )
         v.in_range("remote.turn_strength", self.turn_strength, 0.0, 1.0)
         v.non_negative("remote.pass_margin_m", self.pass_margin_m, "m")
 
@@ -660,8 +709,11 @@ class RemoteControl:
         turn = self.turn_request
         if self.target is not None:
             if not self._reached and self.params.heading.reached(self.target, reading.yaw_rad):
-                events.append(Event(t, "heading_reached", {
-                    "heading_deg": round(math.degrees(self.target), 3)}))
+                events.append(
+                    Event(
+                        t, "heading_reached", {"heading_deg": round(math.degrees(self.target), 3)}
+                    )
+                )
                 self._reached = True
             turn = self.params.heading.turn(self.target, reading.yaw_rad)
         if self.params.interlock:

@@ -194,8 +194,11 @@ def parse_tracking_csv(
     Lines starting with ``#`` are comments. Errors name the line: a missing column, a
     non-number, or times that do not increase.
     """
-    rows = [(n, r) for n, r in enumerate(csv.reader(io.StringIO(text)), start=1)
-            if r and not r[0].lstrip().startswith("#")]
+    rows = [
+        (n, r)
+        for n, r in enumerate(csv.reader(io.StringIO(text)), start=1)
+        if r and not r[0].lstrip().startswith("#")
+    ]
     if not rows:
         raise ParameterError(f"{where}: empty file")
     header_line, header = rows[0][0], [h.strip() for h in rows[0][1]]
@@ -212,8 +215,9 @@ def parse_tracking_csv(
             frame.append(int(row[idx["frame"]]))
             t.append(float(row[idx["time_s"]]))
             uv.append((float(row[idx["x_px"]]), float(row[idx["y_px"]])))
-            head.append(math.radians(float(row[idx["heading_deg"]])) if "heading_deg" in idx
-                        else math.nan)
+            head.append(
+                math.radians(float(row[idx["heading_deg"]])) if "heading_deg" in idx else math.nan
+            )
         except (ValueError, IndexError):
             raise ParameterError(f"{where}: line {lineno}: not a valid row: {row}") from None
         if len(t) > 1 and t[-1] <= t[-2]:
@@ -222,8 +226,9 @@ def parse_tracking_csv(
             )
     if len(t) < 2:
         raise ParameterError(f"{where}: needs at least two tracked frames, got {len(t)}")
-    return TrackedRun(np.array(frame), np.array(t), np.array(uv), np.array(head), camera,
-                      float(pool_width_m))
+    return TrackedRun(
+        np.array(frame), np.array(t), np.array(uv), np.array(head), camera, float(pool_width_m)
+    )
 
 
 @dataclass(frozen=True)

@@ -222,8 +222,9 @@ def contact_forces(
         fn = np.where(touching, fn, 0.0)
         tang = np.stack([-normal[:, 1], normal[:, 0]], axis=1)
         vt = np.einsum("pj,pj->p", kin.velocities, tang)
-        ft = -np.sign(vt) * np.minimum(params.friction * fn,
-                                       params.friction_damping_ns_m * np.abs(vt))
+        ft = -np.sign(vt) * np.minimum(
+            params.friction * fn, params.friction_damping_ns_m * np.abs(vt)
+        )
         forces = fn[:, None] * normal + ft[:, None] * tang
     Q = np.einsum("pjk,pj->k", kin.jacobians, forces)
     return Q, forces, depth, k, d
@@ -245,8 +246,14 @@ class ContactMonitor:
         self.count = 0
         self.max_depth_m = 0.0
 
-    def update(self, t: float, kin: SkinKinematics, depth: np.ndarray,
-               surface: np.ndarray, clearance: np.ndarray | None = None) -> list[Event]:
+    def update(
+        self,
+        t: float,
+        kin: SkinKinematics,
+        depth: np.ndarray,
+        surface: np.ndarray,
+        clearance: np.ndarray | None = None,
+    ) -> list[Event]:
         """Events of this instant: ``collision`` when contact with a surface begins.
 
         ``clearance`` (P,), m, is each point's signed distance to its nearest surface; without
@@ -255,20 +262,27 @@ class ContactMonitor:
         events = []
         touching = depth > 0
         now = {int(s) for s in surface[touching]}
-        near = now if clearance is None else {
-            int(s) for s in surface[clearance < self.separation_m]}
+        near = (
+            now if clearance is None else {int(s) for s in surface[clearance < self.separation_m]}
+        )
         for s in sorted(now - self._active):
             pts = np.flatnonzero(touching & (surface == s))
             i = int(pts[np.argmax(depth[pts])])
             nn = self.world.shapes[s].signed_distance(kin.points[i : i + 1])[1][0]
             vn = float(kin.velocities[i] @ nn)
-            events.append(Event(t, "collision", {
-                "surface": self.world.surface_name(s),
-                "x_m": round(float(kin.points[i, 0]), 4),
-                "y_m": round(float(kin.points[i, 1]), 4),
-                "part": self.skin.part(i),
-                "normal_speed_m_s": round(-vn, 4),
-            }))
+            events.append(
+                Event(
+                    t,
+                    "collision",
+                    {
+                        "surface": self.world.surface_name(s),
+                        "x_m": round(float(kin.points[i, 0]), 4),
+                        "y_m": round(float(kin.points[i, 1]), 4),
+                        "part": self.skin.part(i),
+                        "normal_speed_m_s": round(-vn, 4),
+                    },
+                )
+            )
             self.count += 1
         if touching.any():
             self.max_depth_m = max(self.max_depth_m, float(depth.max()))

@@ -207,8 +207,9 @@ class Polygon:
             raise ParameterError(f"polygon.points_m needs at least 3 vertices, got {len(pts)}")
         object.__setattr__(self, "points_m", tuple(pts))
         verts = self.vertices
-        area = 0.5 * float(np.sum(verts[:, 0] * np.roll(verts[:, 1], -1)
-                                  - np.roll(verts[:, 0], -1) * verts[:, 1]))
+        area = 0.5 * float(
+            np.sum(verts[:, 0] * np.roll(verts[:, 1], -1) - np.roll(verts[:, 0], -1) * verts[:, 1])
+        )
         if abs(area) < 1e-9:
             raise ParameterError(f"polygon.points_m must enclose an area, got {area:g} m^2")
         k = len(verts)
@@ -321,8 +322,14 @@ class Box:
 
     def to_dict(self) -> dict[str, Any]:
         """TOML form (angle in SI)."""
-        return {"kind": "box", "x_m": self.x_m, "y_m": self.y_m, "length_m": self.length_m,
-                "width_m": self.width_m, "angle_rad": self.angle_rad}
+        return {
+            "kind": "box",
+            "x_m": self.x_m,
+            "y_m": self.y_m,
+            "length_m": self.length_m,
+            "width_m": self.width_m,
+            "angle_rad": self.angle_rad,
+        }
 
 
 Shape = Circle | Box | Polygon
@@ -346,10 +353,16 @@ class Container:
         """Distance (m) from each origin to the wall along its direction, shape (R,)."""
         o, d = _as_rays(origins, directions)
         with np.errstate(divide="ignore", invalid="ignore"):
-            tx = np.where(d[:, 0] > _EPS, (self.length_m - o[:, 0]) / d[:, 0],
-                          np.where(d[:, 0] < -_EPS, -o[:, 0] / d[:, 0], np.inf))
-            ty = np.where(d[:, 1] > _EPS, (self.width_m - o[:, 1]) / d[:, 1],
-                          np.where(d[:, 1] < -_EPS, -o[:, 1] / d[:, 1], np.inf))
+            tx = np.where(
+                d[:, 0] > _EPS,
+                (self.length_m - o[:, 0]) / d[:, 0],
+                np.where(d[:, 0] < -_EPS, -o[:, 0] / d[:, 0], np.inf),
+            )
+            ty = np.where(
+                d[:, 1] > _EPS,
+                (self.width_m - o[:, 1]) / d[:, 1],
+                np.where(d[:, 1] < -_EPS, -o[:, 1] / d[:, 1], np.inf),
+            )
         return np.maximum(np.minimum(tx, ty), 0.0)
 
     def signed_distance(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -364,8 +377,12 @@ class Container:
     def contains(self, bounds: tuple[float, float, float, float], margin: float = 0.0) -> bool:
         """Whether a bounding box lies inside the walls (at least ``margin`` m from them)."""
         x0, y0, x1, y1 = bounds
-        return (x0 >= margin and y0 >= margin and x1 <= self.length_m - margin
-                and y1 <= self.width_m - margin)
+        return (
+            x0 >= margin
+            and y0 >= margin
+            and x1 <= self.length_m - margin
+            and y1 <= self.width_m - margin
+        )
 
 
 def shapes_overlap(a: Shape, b: Shape) -> bool:
@@ -381,8 +398,10 @@ def shapes_overlap(a: Shape, b: Shape) -> bool:
     pa, pb = _as_polygon(a), _as_polygon(b)
     if _segments_intersect(*pa.edges(), *pb.edges()):
         return True
-    return bool(_point_in_polygon(pa.vertices[:1], pb.vertices)[0]
-                or _point_in_polygon(pb.vertices[:1], pa.vertices)[0])
+    return bool(
+        _point_in_polygon(pa.vertices[:1], pb.vertices)[0]
+        or _point_in_polygon(pb.vertices[:1], pa.vertices)[0]
+    )
 
 
 def _as_polygon(shape: Box | Polygon) -> Polygon:

@@ -205,8 +205,11 @@ class World:
         d, k = self.clearance(outline)
         i = int(np.argmin(d))
         if d[i] <= margin_m:
-            where = "a wall" if k[i] == 0 else (
-                f"obstacles[{k[i] - 1}] ({self.obstacles[k[i] - 1].name!r})")
+            where = (
+                "a wall"
+                if k[i] == 0
+                else (f"obstacles[{k[i] - 1}] ({self.obstacles[k[i] - 1].name!r})")
+            )
             raise ParameterError(
                 f"start: the fish placed at ({self.start.x_m:g}, {self.start.y_m:g}) m, heading "
                 f"{math.degrees(self.start.heading_rad):g} deg, lies inside or touches {where} "
@@ -240,8 +243,9 @@ def _angle(d: dict[str, Any], base: str, where: str) -> None:
     if f"{base}_deg" in d:
         if f"{base}_rad" in d:
             raise ParameterError(f"{where}: give {base}_rad or {base}_deg, not both")
-        d[f"{base}_rad"] = math.radians(v.finite(f"{where}.{base}_deg", d.pop(f"{base}_deg"),
-                                                 "deg"))
+        d[f"{base}_rad"] = math.radians(
+            v.finite(f"{where}.{base}_deg", d.pop(f"{base}_deg"), "deg")
+        )
 
 
 def _obstacle(raw: Any, i: int) -> Obstacle:
@@ -250,9 +254,7 @@ def _obstacle(raw: Any, i: int) -> Obstacle:
         raise ParameterError(f"{where} must be a table, got {raw!r}")
     kind = raw.get("kind")
     if kind not in SHAPES:
-        raise ParameterError(
-            f"{where}.kind must be one of {', '.join(SHAPES)}; got {kind!r}"
-        )
+        raise ParameterError(f"{where}.kind must be one of {', '.join(SHAPES)}; got {kind!r}")
     d = _table(raw, where, _SHAPE_KEYS[kind] | {"kind", "name"})
     d.pop("kind")
     name = d.pop("name", f"{kind}{i}")
@@ -293,8 +295,14 @@ def world_from_dict(data: Any, *, fish: FishDesign | None = None) -> World:
     cam_d = _table(top.get("camera", {}), "camera", _CAMERA_KEYS | {"heading_noise_deg"})
     _angle(cam_d, "heading_noise", "camera")
     camera = OverheadCamera(**cam_d)
-    world = World(pool=pool, obstacles=obstacles, start=start, sensors=sensors, camera=camera,
-                  name=str(top.get("name", "world")))
+    world = World(
+        pool=pool,
+        obstacles=obstacles,
+        start=start,
+        sensors=sensors,
+        camera=camera,
+        name=str(top.get("name", "world")),
+    )
     if fish is not None:
         world.check_fish(fish)
     return world
@@ -322,8 +330,11 @@ def world_to_dict(world: World) -> dict[str, Any]:
     out: dict[str, Any] = {
         "name": world.name,
         "pool": {f.name: getattr(world.pool, f.name) for f in fields(Pool)},
-        "start": {"x_m": world.start.x_m, "y_m": world.start.y_m,
-                  "heading_rad": world.start.heading_rad},
+        "start": {
+            "x_m": world.start.x_m,
+            "y_m": world.start.y_m,
+            "heading_rad": world.start.heading_rad,
+        },
         "obstacles": [{"name": o.name, **o.shape.to_dict()} for o in world.obstacles],
         "camera": world.camera.to_dict(),
     }
@@ -339,6 +350,9 @@ def save_world(world: World, path: str | Path) -> Path:
 
 def default_world(*, fish: FishDesign | None = None) -> World:
     """The world file shipped with caranx: the paper's pool with a few obstacles."""
-    text = resources.files("caranx.world").joinpath("data", DEFAULT_WORLD_FILE).read_text(
-        encoding="utf-8")
+    text = (
+        resources.files("caranx.world")
+        .joinpath("data", DEFAULT_WORLD_FILE)
+        .read_text(encoding="utf-8")
+    )
     return world_from_dict(tomllib.loads(text), fish=fish)

@@ -215,8 +215,15 @@ def default_sensor_suite(fish: FishDesign) -> SensorSuite:
     y = 0.3 * head.width_m
     return SensorSuite(
         ir=tuple(
-            IRSensor(name=name, x_m=x, y_m=side * y, angle_rad=side * math.radians(25.0),
-                     beam_width_rad=math.radians(20.0), n_rays=5, analog="gp2y0a21")
+            IRSensor(
+                name=name,
+                x_m=x,
+                y_m=side * y,
+                angle_rad=side * math.radians(25.0),
+                beam_width_rad=math.radians(20.0),
+                n_rays=5,
+                analog="gp2y0a21",
+            )
             for name, side in (("left", 1.0), ("right", -1.0))
         )
     )
@@ -366,11 +373,21 @@ class SensorSampler:
         for i, s in enumerate(self.suite.ir):
             if t + 1e-12 >= self._next[i]:
                 self._ranges[i] = ir_range(s, shapes, head_pose, self.rng)
-                self._next[i] += 1.0 / s.update_rate_hz * max(
-                    1, math.floor((t - self._next[i]) * s.update_rate_hz) + 1)
+                self._next[i] += (
+                    1.0
+                    / s.update_rate_hz
+                    * max(1, math.floor((t - self._next[i]) * s.update_rate_hz) + 1)
+                )
         if t + 1e-12 >= self._next[-1]:
             self._yaw = self.suite.imu.read(float(np.asarray(head_pose)[2]), self.rng)
-            self._next[-1] += 1.0 / self.suite.imu.update_rate_hz * max(
-                1, math.floor((t - self._next[-1]) * self.suite.imu.update_rate_hz) + 1)
-        return SensorReading(t=float(t), ranges_m=tuple(self._ranges), yaw_rad=self._yaw,
-                             odometry_m=float(odometry_m))
+            self._next[-1] += (
+                1.0
+                / self.suite.imu.update_rate_hz
+                * max(1, math.floor((t - self._next[-1]) * self.suite.imu.update_rate_hz) + 1)
+            )
+        return SensorReading(
+            t=float(t),
+            ranges_m=tuple(self._ranges),
+            yaw_rad=self._yaw,
+            odometry_m=float(odometry_m),
+        )

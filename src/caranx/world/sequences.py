@@ -10,8 +10,9 @@ import numpy as np
 __all__ = ["forward_window", "turn_window"]
 
 
-def forward_window(result: Any, *, span_s: float = 5.0, frames: int = 7,
-                   skip_s: float = 2.0) -> np.ndarray | None:
+def forward_window(
+    result: Any, *, span_s: float = 5.0, frames: int = 7, skip_s: float = 2.0
+) -> np.ndarray | None:
     """Times (s) of ``frames`` snapshots over the first ``span_s`` of swimming with no turn
     commanded and the tail beating, after the first ``skip_s`` (the start from rest), or None
     if the run has no such stretch."""

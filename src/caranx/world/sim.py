@@ -98,12 +98,13 @@ class PoolOptions:
         v.in_range("max_bias_rad", self.max_bias_rad, 0.0, math.pi, "rad")
         v.positive("ramp_s", self.ramp_s, "s")
         per = 1.0 / self.control_rate_hz
-        for name, big, small in (("control period", per, self.contact_dt_s),
-                                 ("contact_dt_s", self.contact_dt_s, self.dt_s)):
+        for name, big, small in (
+            ("control period", per, self.contact_dt_s),
+            ("contact_dt_s", self.contact_dt_s, self.dt_s),
+        ):
             r = big / small
             if r < 1 - 1e-9 or abs(r - round(r)) > 1e-6:
-                raise ParameterError(
-                    f"{name} ({big:g} s) must be a whole multiple of {small:g} s")
+                raise ParameterError(f"{name} ({big:g} s) must be a whole multiple of {small:g} s")
 
     @property
     def chunks_per_control(self) -> int:
@@ -112,8 +113,18 @@ class PoolOptions:
 
 
 #: Columns of :meth:`PoolResult.to_csv`, before the per-sensor ranges.
-TRAJECTORY_COLUMNS = ("t_s", "x_m", "y_m", "psi_rad", "u_m_s", "turn", "speed", "stop",
-                      "pectoral_rad", "clearance_m")
+TRAJECTORY_COLUMNS = (
+    "t_s",
+    "x_m",
+    "y_m",
+    "psi_rad",
+    "u_m_s",
+    "turn",
+    "speed",
+    "stop",
+    "pectoral_rad",
+    "clearance_m",
+)
 
 
 @dataclass(frozen=True)
@@ -220,11 +231,16 @@ class PoolResult:
     def columns(self) -> dict[str, np.ndarray]:
         """Trajectory columns (time first)."""
         cols = {
-            "t_s": self.t, "x_m": self.pose[:, 0], "y_m": self.pose[:, 1],
+            "t_s": self.t,
+            "x_m": self.pose[:, 0],
+            "y_m": self.pose[:, 1],
             "psi_rad": self.pose[:, 2],
             "u_m_s": np.hypot(self.velocity[:, 0], self.velocity[:, 1]),
-            "turn": self.turn, "speed": self.speed, "stop": self.stop.astype(float),
-            "pectoral_rad": self.pectoral_rad, "clearance_m": self.clearance_m,
+            "turn": self.turn,
+            "speed": self.speed,
+            "stop": self.stop.astype(float),
+            "pectoral_rad": self.pectoral_rad,
+            "clearance_m": self.clearance_m,
         }
         for j in range(self.q.shape[1]):
             cols[f"q{j + 1}_rad"] = self.q[:, j]
@@ -261,8 +277,11 @@ class PoolResult:
             "suite": self.suite.to_dict(),
             "options": _options_to_dict(self.options),
         }
-        arrays = {f.name: getattr(self, f.name) for f in fields(self)
-                  if isinstance(getattr(self, f.name), np.ndarray)}
+        arrays = {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if isinstance(getattr(self, f.name), np.ndarray)
+        }
         buf = io.BytesIO()
         np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
         return atomic_write_bytes(path, buf.getvalue())
@@ -348,20 +367,47 @@ def simulate_pool(
     monitor = ContactMonitor(world, sk)
     n = fish.n_links
 
-    probe = SwimSimulator(design, dt=opts.dt_s, ramp_s=opts.ramp_s, method=opts.method,
-                          mode=opts.mode, record_dt=opts.contact_dt_s)
+    probe = SwimSimulator(
+        design,
+        dt=opts.dt_s,
+        ramp_s=opts.ramp_s,
+        method=opts.method,
+        mode=opts.mode,
+        record_dt=opts.contact_dt_s,
+    )
     x0 = probe.x
     x0[:3] = world.start.pose
-    sim = SwimSimulator(design, dt=opts.dt_s, ramp_s=opts.ramp_s, method=opts.method,
-                        mode=opts.mode, record_dt=opts.contact_dt_s, x0=x0)
+    sim = SwimSimulator(
+        design,
+        dt=opts.dt_s,
+        ramp_s=opts.ramp_s,
+        method=opts.method,
+        mode=opts.mode,
+        record_dt=opts.contact_dt_s,
+        x0=x0,
+    )
     f_gait = design.gait.wave.f
     gait_bias = design.gait.bias_for(n)
     shapes = world.shapes
 
     period = 1.0 / opts.control_rate_hz
     n_ctrl = math.ceil(duration / period - 1e-9)
-    rec: dict[str, list[Any]] = {k: [] for k in (
-        "t", "pose", "q", "velocity", "ranges", "yaw", "turn", "speed", "pect", "stop", "clear")}
+    rec: dict[str, list[Any]] = {
+        k: []
+        for k in (
+            "t",
+            "pose",
+            "q",
+            "velocity",
+            "ranges",
+            "yaw",
+            "turn",
+            "speed",
+            "pect",
+            "stop",
+            "clear",
+        )
+    }
     events: list[Event] = []
     odometry = 0.0
     last_cmd: tuple[float, float, tuple[float, ...], bool] | None = None
@@ -374,8 +420,9 @@ def simulate_pool(
         for i, r in enumerate(reading.ranges_m):
             now = math.isfinite(r)
             if now and not seeing[i]:
-                events.append(Event(t, "detection", {"sensor": suite.ir[i].name,
-                                                     "range_m": round(r, 4)}))
+                events.append(
+                    Event(t, "detection", {"sensor": suite.ir[i].name, "range_m": round(r, 4)})
+                )
             seeing[i] = now
         if on_control is not None:
             on_control(t, reading, st.pose.copy())
@@ -384,9 +431,11 @@ def simulate_pool(
         bias = tuple((gait_bias + turn_bias_rad(cmd.turn, n, opts.max_bias_rad)).tolist())
         key = (cmd.speed, cmd.amplitude, bias, cmd.stop)
         if key != last_cmd:
-            sim.command(f_hz=max(cmd.speed, 1e-3) * f_gait,
-                        amplitude=0.0 if cmd.stop or cmd.speed == 0 else cmd.amplitude,
-                        bias_rad=tuple(gait_bias) if cmd.stop else bias)
+            sim.command(
+                f_hz=max(cmd.speed, 1e-3) * f_gait,
+                amplitude=0.0 if cmd.stop or cmd.speed == 0 else cmd.amplitude,
+                bias_rad=tuple(gait_bias) if cmd.stop else bias,
+            )
             last_cmd = key
         rec["t"].append(t)
         rec["pose"].append(st.pose)
@@ -408,11 +457,9 @@ def simulate_pool(
             kin = skin_kinematics(sk, st.pose, st.q, qd_full)
             _, forces, depth, surface, clearance = contact_forces(world, kin, opts.contact)
             clear_min = min(clear_min, float(clearance.min()))
-            events.extend(monitor.update(t + c * opts.contact_dt_s, kin, depth, surface,
-                                         clearance))
+            events.extend(monitor.update(t + c * opts.contact_dt_s, kin, depth, surface, clearance))
             touching = np.flatnonzero(depth > 0)
-            sim.set_external_forces([(int(sk.body[i]), kin.points[i], forces[i])
-                                     for i in touching])
+            sim.set_external_forces([(int(sk.body[i]), kin.points[i], forces[i]) for i in touching])
             before = st.pose[:2].copy()
             after = sim.advance(opts.contact_dt_s)
             odometry += float(np.hypot(*(after.pose[:2] - before)))
