@@ -105,7 +105,13 @@ class PeriodicReference:
             self._cache["coef"] = coef * w[:, None]
             self._cache["h"] = 2.0 * np.pi * np.arange(coef.shape[0]) / self.period_s
         coef, h = self._cache["coef"], self._cache["h"]
-        e = np.exp(1j * np.outer(tt, h))  # (n_t, H)
+        # e^{i k w0 t} for every harmonic k by repeated products of e^{i w0 t}: one complex
+        # exponential per time instead of one per time and harmonic (error ~ k eps).
+        e = np.empty((tt.size, h.size), dtype=complex)
+        e[:, 0] = 1.0
+        if h.size > 1:
+            e[:, 1:] = np.exp(1j * h[1] * tt)[:, None]
+            np.cumprod(e, axis=1, out=e)
         q = np.real(e @ coef)
         qd = np.real(e @ (coef * (1j * h)[:, None]))
         qdd = np.real(e @ (coef * (-(h**2))[:, None]))
