@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import contextlib
+import io
+import json
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
-__all__ = ["atomic_open", "atomic_write_bytes", "atomic_write_text"]
+__all__ = ["atomic_open", "atomic_write_bytes", "atomic_write_text", "load_npz", "save_npz"]
 
 
 @contextlib.contextmanager
@@ -50,3 +52,42 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     with atomic_open(path, "wb") as fh:
         fh.write(data)
     return Path(path)
+
+
+def save_npz(
+    path: str | Path,
+    arrays: Mapping[str, Any],
+    meta: Mapping[str, Any],
+    *,
+    compressed: bool = False,
+) -> Path:
+    """Write ``arrays`` and a JSON ``meta`` dict to an ``.npz`` file atomically."""
+    import numpy as np
+
+    buf = io.BytesIO()
+    save = np.savez_compressed if compressed else np.savez
+    save(buf, meta=np.array(json.dumps(meta)), **arrays)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def load_npz(path: str | Path, keys: Iterable[str] | None, *, what: str) -> tuple[dict, dict]:
+    """Read the arrays ``keys`` (``None``: all of them) and the JSON meta dict written by
+    :func:`save_npz`.
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing or is not ``what`` (e.g. "a tracking result").
+    """
+    import numpy as np
+
+    from caranx.errors import ParameterError
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            names = [k for k in z.files if k != "meta"] if keys is None else list(keys)
+            arrays = {k: np.array(z[k]) for k in names}
+    except (OSError, KeyError, ValueError) as exc:
+        raise ParameterError(f"{str(path)!r} is not {what}: {exc}") from None
+    return arrays, meta

@@ -11,7 +11,6 @@ included by default: the motor has to accelerate it too.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,7 +18,6 @@ from typing import Any
 import numpy as np
 
 from caranx import _validate as v
-from caranx.errors import ParameterError
 
 __all__ = ["ServoCheckResult", "servo_check"]
 
@@ -117,26 +115,21 @@ class ServoCheckResult:
 
     def save(self, path: str | Path) -> Path:
         """Write to ``.npz`` (arrays + JSON metadata)."""
-        import io
+        from caranx._io import save_npz
 
-        from caranx._io import atomic_write_bytes
-
-        buf = io.BytesIO()
-        meta = json.dumps(
-            {"joint_names": list(self.joint_names), "limits": self.limits, "inputs": self.inputs}
+        arrays = {k: getattr(self, k) for k in self._ARRAYS}
+        return save_npz(
+            path,
+            arrays,
+            {"joint_names": list(self.joint_names), "limits": self.limits, "inputs": self.inputs},
         )
-        np.savez(buf, meta=np.array(meta), **{k: getattr(self, k) for k in self._ARRAYS})
-        return atomic_write_bytes(path, buf.getvalue())
 
     @classmethod
     def load(cls, path: str | Path) -> ServoCheckResult:
         """Read a result written by :meth:`save`."""
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
-                arrays = {k: np.array(z[k]) for k in cls._ARRAYS}
-        except (OSError, KeyError, ValueError) as exc:
-            raise ParameterError(f"{str(path)!r} is not a servo check: {exc}") from None
+        from caranx._io import load_npz
+
+        arrays, meta = load_npz(path, cls._ARRAYS, what="a servo check")
         return cls(
             **arrays,
             joint_names=tuple(meta["joint_names"]),

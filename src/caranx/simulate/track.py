@@ -22,7 +22,6 @@ envelope clipped the controller's torque (``torque_saturation_fraction``).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,26 +76,21 @@ class TrackingResult:
 
     def save(self, path: str | Path) -> Path:
         """Write the run to a ``.npz`` file (arrays + JSON of names, inputs, metrics)."""
-        import io
+        from caranx._io import save_npz
 
-        from caranx._io import atomic_write_bytes
-
-        buf = io.BytesIO()
-        meta = json.dumps(
-            {"joint_names": list(self.joint_names), "inputs": self.inputs, "metrics": self.metrics}
+        arrays = {k: getattr(self, k) for k in self._ARRAYS}
+        return save_npz(
+            path,
+            arrays,
+            {"joint_names": list(self.joint_names), "inputs": self.inputs, "metrics": self.metrics},
         )
-        np.savez(buf, meta=np.array(meta), **{k: getattr(self, k) for k in self._ARRAYS})
-        return atomic_write_bytes(path, buf.getvalue())
 
     @classmethod
     def load(cls, path: str | Path) -> TrackingResult:
         """Read a run written by :meth:`save`."""
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
-                arrays = {k: np.array(z[k]) for k in cls._ARRAYS}
-        except (OSError, KeyError, ValueError) as exc:
-            raise ParameterError(f"{str(path)!r} is not a tracking result: {exc}") from None
+        from caranx._io import load_npz
+
+        arrays, meta = load_npz(path, cls._ARRAYS, what="a tracking result")
         return cls(
             **arrays,
             joint_names=tuple(meta["joint_names"]),

@@ -49,6 +49,8 @@ class SwimResult:
     fluid_name : str
     """
 
+    _ARRAYS = ("t", "q", "qd", "qdd", "joint_torque", "head_applied")
+
     t: np.ndarray
     q: np.ndarray
     qd: np.ndarray
@@ -173,47 +175,33 @@ class SwimResult:
 
     def save(self, path: str | Path) -> Path:
         """Save to a ``.npz`` file (arrays, the design as TOML-able dict, the options)."""
-        from caranx._io import atomic_open
+        from caranx._io import save_npz
         from caranx.design import design_to_dict
 
         opts = dataclasses.asdict(self.options)
         if not isinstance(opts["fluid"], str):
             opts["fluid"] = self.fluid_name
-        meta = json.dumps(
-            {"design": design_to_dict(self.design), "options": opts, "fluid_name": self.fluid_name}
-        )
-        with atomic_open(path, "wb") as fh:
-            np.savez(
-                fh,
-                t=self.t,
-                q=self.q,
-                qd=self.qd,
-                qdd=self.qdd,
-                joint_torque=self.joint_torque,
-                head_applied=self.head_applied,
-                meta=np.array(meta),
-            )
-        return Path(path)
+        meta = {
+            "design": design_to_dict(self.design),
+            "options": opts,
+            "fluid_name": self.fluid_name,
+        }
+        return save_npz(path, {k: getattr(self, k) for k in self._ARRAYS}, meta)
 
     @classmethod
     def load(cls, path: str | Path) -> SwimResult:
         """Read a result written by :meth:`save`."""
+        from caranx._io import load_npz
         from caranx.design import design_from_dict
         from caranx.swim.simulate import SwimOptions
 
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            opts = meta["options"]
-            for k in ("current_mps", "hold"):
-                opts[k] = tuple(opts[k])
-            return cls(
-                t=z["t"],
-                q=z["q"],
-                qd=z["qd"],
-                qdd=z["qdd"],
-                joint_torque=z["joint_torque"],
-                head_applied=z["head_applied"],
-                design=design_from_dict(meta["design"]),
-                options=SwimOptions(**opts),
-                fluid_name=meta["fluid_name"],
-            )
+        arrays, meta = load_npz(path, cls._ARRAYS, what="a swim result")
+        opts = meta["options"]
+        for k in ("current_mps", "hold"):
+            opts[k] = tuple(opts[k])
+        return cls(
+            **arrays,
+            design=design_from_dict(meta["design"]),
+            options=SwimOptions(**opts),
+            fluid_name=meta["fluid_name"],
+        )

@@ -31,7 +31,6 @@ Examples
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -41,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from caranx import _validate as v
-from caranx._io import atomic_write_bytes, atomic_write_text
+from caranx._io import atomic_write_text, load_npz, save_npz
 from caranx.design import Design
 from caranx.errors import ParameterError
 from caranx.world.behaviours import Behaviour, Event, turn_bias_rad
@@ -262,7 +261,6 @@ class PoolResult:
 
     def save(self, path: str | Path) -> Path:
         """Save as ``.npz`` (arrays, events, the design, world and options as JSON)."""
-        import io
 
         from caranx.design import design_to_dict
         from caranx.world.pool import world_to_dict
@@ -282,9 +280,7 @@ class PoolResult:
             for f in fields(self)
             if isinstance(getattr(self, f.name), np.ndarray)
         }
-        buf = io.BytesIO()
-        np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
-        return atomic_write_bytes(path, buf.getvalue())
+        return save_npz(path, arrays, meta, compressed=True)
 
     @classmethod
     def load(cls, path: str | Path) -> PoolResult:
@@ -294,9 +290,7 @@ class PoolResult:
         from caranx.world.pool import world_from_dict
         from caranx.world.sensors import sensor_suite_from_dict
 
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            arrays = {k: z[k] for k in z.files if k != "meta"}
+        arrays, meta = load_npz(path, None, what="a pool result")
         events = tuple(Event(e.pop("t"), e.pop("kind"), e) for e in meta["events"])
         opt = dict(meta["options"])
         opt["contact"] = ContactParams(**opt["contact"])
