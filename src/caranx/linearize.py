@@ -24,6 +24,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -307,31 +308,5 @@ def linearize_tail(
         A = ss.A.copy()
         Dinv = np.linalg.inv(model.mass_matrix(np.zeros(n)))
         A[n:, n:] -= Dinv @ Bd
-        ss = StateSpace(
-            A,
-            ss.B,
-            ss.C,
-            ss.D,
-            ss.state_names,
-            ss.input_names,
-            ss.output_names,
-            ss.x0,
-            ss.u0,
-            about="swimming",
-            info=info,
-        )
-    else:
-        ss = StateSpace(
-            ss.A,
-            ss.B,
-            ss.C,
-            ss.D,
-            ss.state_names,
-            ss.input_names,
-            ss.output_names,
-            ss.x0,
-            ss.u0,
-            about="rest",
-            info=info,
-        )
-    return ss
+        return dataclasses.replace(ss, A=A, about="swimming", info=info)
+    return dataclasses.replace(ss, about="rest", info=info)

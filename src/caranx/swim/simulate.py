@@ -549,8 +549,8 @@ def _simulate_adaptive(design, duration, opts, x0, initial_velocity) -> SwimResu
     g = sim._ramp.pack()
     noe = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros((0, 2)))
 
-    def f(t: float, x: np.ndarray) -> np.ndarray:
-        dx, _ = K.derivative(
+    def deriv(t: float, x: np.ndarray) -> tuple[np.ndarray, Any]:
+        return K.derivative(
             t,
             x,
             mode,
@@ -567,7 +567,9 @@ def _simulate_adaptive(design, duration, opts, x0, initial_velocity) -> SwimResu
             sim._sparams,
             sim._sstate,
         )
-        return dx
+
+    def f(t: float, x: np.ndarray) -> np.ndarray:
+        return deriv(t, x)[0]
 
     n_out = round(duration / opts.record_dt)
     t_eval = np.linspace(0.0, n_out * opts.record_dt, n_out + 1)
@@ -579,23 +581,7 @@ def _simulate_adaptive(design, duration, opts, x0, initial_velocity) -> SwimResu
     app = np.zeros((t.size, n))
     tau = np.zeros((t.size, n))
     for i in range(t.size):
-        _dx, out = K.derivative(
-            t[i],
-            x[i],
-            mode,
-            sim._free,
-            g,
-            sim.shape.cr,
-            sim.shape.ci,
-            sim._servo,
-            sim.params.bodies,
-            sim.params.segments,
-            sim.params.scalars,
-            *noe,
-            0,
-            sim._sparams,
-            sim._sstate,
-        )
+        _dx, out = deriv(t[i], x[i])
         if mode == 0:
             q, qd, _ = _gait_reference(sim, float(t[i]))
             x[i, 3:n] = q

@@ -361,25 +361,17 @@ def simulate_pool(
     monitor = ContactMonitor(world, sk)
     n = fish.n_links
 
-    probe = SwimSimulator(
-        design,
-        dt=opts.dt_s,
-        ramp_s=opts.ramp_s,
-        method=opts.method,
-        mode=opts.mode,
-        record_dt=opts.contact_dt_s,
-    )
-    x0 = probe.x
+    swim_options = {
+        "dt": opts.dt_s,
+        "ramp_s": opts.ramp_s,
+        "method": opts.method,
+        "mode": opts.mode,
+        "record_dt": opts.contact_dt_s,
+    }
+    # the gait's own initial joint state, with the head placed at the world's start pose
+    x0 = SwimSimulator(design, **swim_options).x
     x0[:3] = world.start.pose
-    sim = SwimSimulator(
-        design,
-        dt=opts.dt_s,
-        ramp_s=opts.ramp_s,
-        method=opts.method,
-        mode=opts.mode,
-        record_dt=opts.contact_dt_s,
-        x0=x0,
-    )
+    sim = SwimSimulator(design, **swim_options, x0=x0)
     f_gait = design.gait.wave.f
     gait_bias = design.gait.bias_for(n)
     shapes = world.shapes
